@@ -1,0 +1,127 @@
+"""Reference DEM: homogeneous simple shear of frictional, cohesive spheres (Sec. II of the paper).
+
+>>> from cohesive_rheology.dem import Scene, run
+>>> res = run(Scene(phi=0.58, gamma_hat=1e-3, mu=0.1, contact="hookean", cohesion="vdw",
+...                 bond=5e-4, n_particles=2000, seed=1), strain=4.0, average_strain=2.0)
+>>> res.pressure, res.pressure_err, res.stress_ratio, res.homogeneous       # doctest: +SKIP
+
+Two engines share :class:`Scene` and :class:`ShearResult`: the built-in numba engine
+(``engine="builtin"``, :mod:`cohesive_rheology.dem.engine`) and LAMMPS
+(``engine="lammps"``, :mod:`cohesive_rheology.dem.lammps`, needs the ``lammps`` extra).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from .result import BlockAverage, ShearResult, block_average, ratio_average, result_from_samples
+from .scene import Scene
+
+__all__ = [
+    "Scene",
+    "ShearResult",
+    "run",
+    "block_average",
+    "ratio_average",
+    "result_from_samples",
+    "BlockAverage",
+    "ENGINES",
+]
+
+ENGINES = ("builtin", "lammps")
+
+
+def run(
+    scene: Scene,
+    strain: float,
+    average_strain: float,
+    engine: str = "builtin",
+    target_rel_err: float | None = None,
+    *,
+    max_strain: float | None = None,
+    progress: bool = True,
+    checkpoint: str | Path | None = None,
+    checkpoint_every: float = 300.0,
+    resume: bool = True,
+    ranks: int = 1,
+    **kw: Any,
+) -> ShearResult:
+    """Shear ``scene`` to ``strain`` and average the last ``average_strain``.
+
+    Parameters
+    ----------
+    scene : Scene
+        State point and model.
+    strain : float
+        Total shear strain ``gdot t`` to run (> 0).
+    average_strain : float
+        Strain at the end of the run over which averages are taken, ``0 < average_strain <= strain``;
+        the first ``strain - average_strain`` is the transient.
+    engine : {"builtin", "lammps"}
+        Simulation engine.
+    target_rel_err : float, optional
+        Stop as soon as the relative standard errors of p and tau are both below this value, after
+        at least ``strain`` has been run; continue up to ``max_strain`` otherwise.  The transient
+        ``strain - average_strain`` is always discarded.
+    max_strain : float, optional
+        Upper bound on the strain with ``target_rel_err`` (default ``4 * strain``).
+    progress : bool
+        Show a tqdm progress bar (False: quiet, for batch use).
+    checkpoint : path, optional
+        File for periodic checkpoints (builtin engine); an existing checkpoint of the same scene
+        is resumed when ``resume`` is True.
+    checkpoint_every : float
+        Seconds of wall time between checkpoints.
+    resume : bool
+        Resume from ``checkpoint`` if it exists.
+    ranks : int
+        MPI ranks (LAMMPS engine only).
+    **kw
+        Engine-specific options, passed through.
+
+    Returns
+    -------
+    ShearResult
+    """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be a cohesive_rheology.dem.Scene, got {type(scene).__name__}")
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+    strain = float(strain)
+    average_strain = float(average_strain)
+    if not strain > 0:
+        raise ValueError(f"strain must be > 0, got {strain}")
+    if not 0 < average_strain <= strain:
+        raise ValueError(f"average_strain must be in (0, strain={strain}], got {average_strain}")
+    if target_rel_err is not None and not target_rel_err > 0:
+        raise ValueError(f"target_rel_err must be > 0 or None, got {target_rel_err}")
+    if max_strain is not None and max_strain < strain:
+        raise ValueError(f"max_strain must be >= strain={strain}, got {max_strain}")
+    if engine == "lammps":
+        from .lammps import run_lammps
+
+        return run_lammps(
+            scene,
+            strain=strain,
+            average_strain=average_strain,
+            ranks=ranks,
+            target_rel_err=target_rel_err,
+            max_strain=max_strain,
+            progress=progress,
+            **kw,
+        )
+    from .engine import run_builtin
+
+    return run_builtin(
+        scene,
+        strain=strain,
+        average_strain=average_strain,
+        target_rel_err=target_rel_err,
+        max_strain=max_strain,
+        progress=progress,
+        checkpoint=checkpoint,
+        checkpoint_every=checkpoint_every,
+        resume=resume,
+        **kw,
+    )

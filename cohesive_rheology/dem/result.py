@@ -1,0 +1,522 @@
+"""Results of a shear run, and the statistics both engines share.
+
+* :func:`block_average` — mean and standard error of a correlated time series by
+  Flyvbjerg-Petersen blocking, with the automatic plateau choice of Jonsson (2018).
+* :func:`ratio_average` — a ratio of means (e.g. ``eta = tau / p``) with its error by the
+  delta method, correlations between numerator and denominator included.
+* :func:`homogeneity` — the Appendix A verdict from velocity and volume-fraction profiles.
+* :func:`result_from_samples` — builds a :class:`ShearResult` from sampled time series; the
+  built-in engine and the LAMMPS backend both call it, so the two report identical statistics.
+
+References
+----------
+H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989).
+M. Jonsson, Phys. Rev. E 98, 043304 (2018).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+
+from .scene import Scene
+
+__all__ = [
+    "BlockAverage",
+    "block_average",
+    "ratio_average",
+    "homogeneity",
+    "ShearResult",
+    "result_from_samples",
+    "code_version",
+    "HOMOGENEITY_VELOCITY_TOL",
+    "HOMOGENEITY_PHI_TOL",
+    "SAMPLE_KEYS",
+]
+
+#: Appendix A verdict: the run is inhomogeneous when, in any averaging window, the rms deviation
+#: of the binned mean streaming velocity from the imposed linear profile exceeds this fraction of
+#: ``gdot L_z`` (a fully localised band gives about 0.29).
+HOMOGENEITY_VELOCITY_TOL = 0.08
+#: ... or when the rms deviation of the binned volume fraction from its mean exceeds this
+#: fraction of phi (agglomerates, density bands).
+HOMOGENEITY_PHI_TOL = 0.08
+
+#: Keys of the sample dict accepted by :func:`result_from_samples` (all arrays over samples).
+SAMPLE_KEYS = (
+    "strain",  # (n,) accumulated shear strain gdot t at each sample
+    "stress",  # (n, 3, 3) instantaneous stress tensor, Eq. (5), scaled units
+    "coordination",  # (n,) Z = 2 * contacts / N (contacts with overlap)
+    "z2",  # (n,) Z_2: mean coordination of particles with >= 2 contacts
+    "z_ext",  # (n,) contacts in the extension quadrants (n_x n_z > 0), per particle, x2
+    "z_com",  # (n,) contacts in the compression quadrants (n_x n_z < 0), per particle, x2
+    "overlap",  # (n,) mean overlap delta/d over contacts
+    "temperature",  # (n,) granular temperature <|v'|^2>/3 (scaled)
+    "velocity_profile",  # (n, nbins) mean x-velocity minus the linear profile / (gdot L_z)
+    "phi_profile",  # (n, nbins) volume fraction in z bins
+)
+
+
+# ---------------------------------------------------------------------------- blocking
+@dataclass(frozen=True)
+class BlockAverage:
+    """Mean and standard error of a correlated series.
+
+    Attributes
+    ----------
+    mean : float
+        Sample mean.
+    sem : float
+        Standard error of the mean, correlations accounted for by blocking.
+    n_samples : int
+        Samples used.
+    level : int
+        Blocking level chosen (block length ``2**level`` samples).
+    n_eff : float
+        Effective number of independent samples, ``var / sem^2``.
+    converged : bool
+        Whether the blocking plateau was found (False: too few samples; ``sem`` is then the
+        largest estimate over levels with at least 4 blocks, a conservative value).
+    """
+
+    mean: float
+    sem: float
+    n_samples: int
+    level: int
+    n_eff: float
+    converged: bool
+
+    @property
+    def rel_err(self) -> float:
+        """``sem / |mean|`` (inf for a zero mean)."""
+        return self.sem / abs(self.mean) if self.mean != 0 else math.inf
+
+
+def block_average(x: np.ndarray) -> BlockAverage:
+    """Mean and standard error of a stationary, correlated time series (blocking method).
+
+    The series is halved repeatedly by averaging neighbouring pairs (Flyvbjerg & Petersen
+    1989); the level is chosen automatically by Jonsson's (2018) chi-square test on the
+    lag-1 autocovariances, which picks the first level whose blocks are uncorrelated.
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Equally spaced samples after the transient.
+
+    Returns
+    -------
+    BlockAverage
+    """
+    from scipy.stats import chi2
+
+    x = np.asarray(x, dtype=float).ravel()
+    n0 = x.size
+    if n0 == 0:
+        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False)
+    mean = float(x.mean())
+    if n0 < 4:
+        sem = float(x.std(ddof=1) / math.sqrt(n0)) if n0 > 1 else math.nan
+        return BlockAverage(mean, sem, n0, 0, float(n0), False)
+    # truncate to a power of two (drop the oldest samples)
+    d = int(math.floor(math.log2(n0)))
+    n = 2**d
+    y = x[n0 - n:].copy()
+    s2 = np.zeros(d)
+    gam = np.zeros(d)
+    nk = np.zeros(d)
+    for k in range(d):
+        m = y.size
+        nk[k] = m
+        mu_k = y.mean()
+        dev = y - mu_k
+        s2[k] = dev @ dev / m
+        gam[k] = (dev[:-1] @ dev[1:]) / m if m > 1 else 0.0
+        y = 0.5 * (y[0::2] + y[1::2])
+    var0 = float(x.var(ddof=1))
+    if var0 == 0.0 or not np.all(np.isfinite(s2)):
+        return BlockAverage(mean, 0.0, n0, 0, float(n0), True)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        terms = nk * ((nk - 1) * s2 / nk**2 + gam) ** 2 / np.where(s2 > 0, s2**2, np.inf)
+    m_stat = np.cumsum(terms[::-1])[::-1]
+    q = chi2.ppf(0.99, np.arange(d, 0, -1))
+    level = -1
+    for k in range(d):
+        if m_stat[k] < q[k]:
+            level = k
+            break
+    sem_levels = np.sqrt(s2 / np.maximum(nk - 1, 1))
+    converged = level >= 0 and nk[level] >= 8
+    if not converged:
+        usable = nk >= 4
+        level = int(np.argmax(np.where(usable, sem_levels, -np.inf)))
+    # the blocks used the last 2**d samples: scale to the full series
+    sem = float(sem_levels[level] * math.sqrt(n / n0))
+    n_eff = var0 / sem**2 if sem > 0 else float(n0)
+    return BlockAverage(mean, sem, n0, int(level), float(n_eff), bool(converged))
+
+
+def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
+    """Ratio of means ``<num>/<den>`` with its standard error (delta method plus blocking).
+
+    The error is that of the linearised series ``(num - r den) / <den>``, which carries the
+    covariance of numerator and denominator and their time correlation.
+
+    Parameters
+    ----------
+    num, den : array_like, shape (n,)
+        Simultaneous samples, e.g. shear stress and pressure.
+    """
+    num = np.asarray(num, dtype=float).ravel()
+    den = np.asarray(den, dtype=float).ravel()
+    if num.shape != den.shape:
+        raise ValueError(f"num and den must have the same shape, got {num.shape} and {den.shape}")
+    if num.size == 0:
+        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False)
+    dm = den.mean()
+    r = float(num.mean() / dm) if dm != 0 else math.nan
+    lin = block_average((num - r * den) / dm) if dm != 0 else block_average(num)
+    return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged)
+
+
+# ---------------------------------------------------------------------------- homogeneity
+def homogeneity(
+    velocity_profile: np.ndarray,
+    phi_profile: np.ndarray,
+    phi: float,
+    n_windows: int = 4,
+) -> tuple[bool, float, float]:
+    """Appendix A verdict: linear mean velocity and uniform volume fraction across z.
+
+    The averaging part of the run is cut into ``n_windows`` windows (a band that wanders is
+    still seen), the profiles are time-averaged in each window, and the largest rms
+    deviations are compared with :data:`HOMOGENEITY_VELOCITY_TOL` and
+    :data:`HOMOGENEITY_PHI_TOL`.
+
+    Parameters
+    ----------
+    velocity_profile : ndarray, shape (n, nbins)
+        Binned mean x-velocity minus the imposed linear profile, in units of ``gdot L_z``.
+    phi_profile : ndarray, shape (n, nbins)
+        Binned volume fraction.
+    phi : float
+        Mean volume fraction of the box.
+    n_windows : int
+        Number of time windows.
+
+    Returns
+    -------
+    homogeneous : bool
+    velocity_measure : float
+        Largest windowed rms deviation of the velocity profile (units of ``gdot L_z``).
+    phi_measure : float
+        Largest windowed rms relative deviation of the volume-fraction profile.
+    """
+    vp = np.asarray(velocity_profile, dtype=float)
+    pp = np.asarray(phi_profile, dtype=float)
+    n = vp.shape[0]
+    n_windows = max(1, min(n_windows, n))
+    vmax = 0.0
+    pmax = 0.0
+    for w in np.array_split(np.arange(n), n_windows):
+        if w.size == 0:
+            continue
+        v = vp[w].mean(axis=0)
+        v = v - v.mean()  # a uniform drift of the whole box is not a band
+        vmax = max(vmax, float(np.sqrt(np.mean(v**2))))
+        p = pp[w].mean(axis=0)
+        pmax = max(pmax, float(np.sqrt(np.mean((p - p.mean()) ** 2)) / phi))
+    ok = vmax <= HOMOGENEITY_VELOCITY_TOL and pmax <= HOMOGENEITY_PHI_TOL
+    return bool(ok), vmax, pmax
+
+
+# ---------------------------------------------------------------------------- provenance
+def code_version() -> str:
+    """``cohesive_rheology.__version__`` plus ``git describe`` of the working tree if available."""
+    try:
+        from cohesive_rheology import __version__ as ver
+    except Exception:  # pragma: no cover
+        ver = "unknown"
+    try:
+        root = Path(__file__).resolve().parents[2]
+        out = subprocess.run(
+            ["git", "describe", "--always", "--dirty", "--tags"],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+        if out.returncode == 0 and out.stdout.strip():
+            return f"{ver}+git.{out.stdout.strip()}"
+    except Exception:
+        pass
+    return str(ver)
+
+
+# ---------------------------------------------------------------------------- result
+@dataclass
+class ShearResult:
+    """Averages of one homogeneous-shear run (scaled units: stress in k/d Hookean, k Hertz).
+
+    Attributes
+    ----------
+    scene : Scene
+        The inputs.
+    pressure, pressure_err : float
+        p = tr(sigma)/3 of Eq. (5) and its standard error (blocking).
+    shear_stress, shear_stress_err : float
+        tau = sigma_xz and its standard error.
+    stress_ratio, stress_ratio_err : float
+        eta = tau / p (ratio of means) and its standard error.
+    stress, stress_err : ndarray, shape (3, 3)
+        Full mean stress tensor (x flow, y vorticity, z gradient) and its errors.
+    coordination, coordination_err : float
+        Z, contacts with overlap per particle.
+    z2, z_ext, z_com : float
+        Z_2 (particles with 0 or 1 contact excluded); Z split by extension (n_x n_z > 0) and
+        compression (n_x n_z < 0) quadrants, ``z_ext + z_com = Z`` (Fig. 5).
+    mean_overlap : float
+        Mean overlap delta/d over contacts.
+    granular_temperature : float
+        ``<|v'|^2>/3`` with the streaming profile removed.
+    inertial_number : float
+        ``gamma_hat / sqrt(p)`` (scaled), I = gdot d / sqrt(p / rho_s).
+    homogeneous : bool or None
+        Appendix A verdict (None when the engine gave no profiles).
+    homogeneity_velocity, homogeneity_phi : float
+        The measures behind the verdict (see :func:`homogeneity`).
+    profiles : dict
+        ``z`` (bin centres / L_z), ``velocity`` (mean x-velocity / (gdot L_z), linear part
+        included), ``phi`` (volume fraction), time-averaged over the averaging window.
+    steps : int
+        Time steps integrated (shear part, preparation excluded).
+    strain : float
+        Total shear strain run.
+    average_strain : float
+        Strain over which the averages were taken (the end of the run).
+    n_samples : int
+        Samples in the averages.
+    wall_time : float
+        Wall-clock seconds of the whole run (preparation included).
+    particle_steps_per_s : float
+        ``n_particles * steps / shear_wall_time``.
+    engine : str
+        "builtin" or "lammps".
+    code_version : str
+        Package version and git describe.
+    converged : bool
+        Whether the blocking analysis of p found its plateau (False: error is a rough bound).
+    extra : dict
+        Engine-specific details (rebuild counts, preparation time, LAMMPS version, ...).
+    """
+
+    scene: Scene
+    pressure: float
+    pressure_err: float
+    shear_stress: float
+    shear_stress_err: float
+    stress_ratio: float
+    stress_ratio_err: float
+    stress: np.ndarray
+    stress_err: np.ndarray
+    coordination: float
+    coordination_err: float
+    z2: float
+    z_ext: float
+    z_com: float
+    mean_overlap: float
+    granular_temperature: float
+    inertial_number: float
+    homogeneous: bool | None
+    homogeneity_velocity: float
+    homogeneity_phi: float
+    profiles: dict[str, np.ndarray]
+    steps: int
+    strain: float
+    average_strain: float
+    n_samples: int
+    wall_time: float
+    particle_steps_per_s: float
+    engine: str
+    code_version: str
+    converged: bool = True
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def eta(self) -> float:
+        """Alias of :attr:`stress_ratio` (tau / p)."""
+        return self.stress_ratio
+
+    @property
+    def rel_err(self) -> float:
+        """Larger of the relative errors of p and tau."""
+        return max(abs(self.pressure_err / self.pressure) if self.pressure else math.inf,
+                   abs(self.shear_stress_err / self.shear_stress) if self.shear_stress else math.inf)
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as plain Python types (arrays to lists, scene to a dict)."""
+        out: dict[str, Any] = {}
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name == "scene":
+                v = v.to_dict()
+            elif isinstance(v, np.ndarray):
+                v = v.tolist()
+            elif f.name == "profiles":
+                v = {k: np.asarray(a).tolist() for k, a in v.items()}
+            elif isinstance(v, np.generic):
+                v = v.item()
+            out[f.name] = v
+        return out
+
+    def to_row(self) -> dict[str, Any]:
+        """One flat row of scalars (scene inputs first) for ``pandas.DataFrame([...])``."""
+        row: dict[str, Any] = dict(self.scene.to_dict())
+        for f in dataclasses.fields(self):
+            if f.name in ("scene", "profiles", "extra", "stress", "stress_err"):
+                continue
+            v = getattr(self, f.name)
+            row[f.name] = v.item() if isinstance(v, np.generic) else v
+        for a, i in (("x", 0), ("y", 1), ("z", 2)):
+            for b, j in (("x", 0), ("y", 1), ("z", 2)):
+                if j < i:
+                    continue
+                row[f"sigma_{a}{b}"] = float(self.stress[i, j])
+                row[f"sigma_{a}{b}_err"] = float(self.stress_err[i, j])
+        for k, v in self.extra.items():
+            if isinstance(v, (int, float, str, bool)) or v is None:
+                row[f"extra_{k}"] = v
+        return row
+
+    def summary(self) -> str:
+        """A one-line human summary."""
+        s = self.scene
+        return (
+            f"phi={s.phi:.3f} gamma_hat={s.gamma_hat:.3g} Bo*={s.bond:.3g} mu={s.mu:g} "
+            f"{s.contact}/{s.cohesion}: p={self.pressure:.4g}±{self.pressure_err:.2g} "
+            f"tau={self.shear_stress:.4g}±{self.shear_stress_err:.2g} "
+            f"eta={self.stress_ratio:.3f}±{self.stress_ratio_err:.3f} Z={self.coordination:.2f} "
+            f"homogeneous={self.homogeneous} [{self.engine}, {self.steps} steps, "
+            f"{self.wall_time:.1f} s, {self.particle_steps_per_s:.3g} particle-steps/s]"
+        )
+
+
+def _avg(samples: Mapping[str, np.ndarray], key: str, sel: np.ndarray) -> BlockAverage:
+    if key not in samples or samples[key] is None:
+        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False)
+    return block_average(np.asarray(samples[key], dtype=float)[sel])
+
+
+def result_from_samples(
+    scene: Scene,
+    samples: Mapping[str, np.ndarray],
+    *,
+    average_strain: float,
+    steps: int,
+    wall_time: float,
+    shear_wall_time: float | None = None,
+    engine: str = "builtin",
+    extra: dict[str, Any] | None = None,
+) -> ShearResult:
+    """Build a :class:`ShearResult` from sampled time series (shared by both engines).
+
+    Parameters
+    ----------
+    scene : Scene
+        The inputs.
+    samples : mapping
+        Arrays over equally spaced samples, keys from :data:`SAMPLE_KEYS`.  ``strain`` and
+        ``stress`` (shape (n, 3, 3), or (n, 6) as xx, yy, zz, xy, xz, yz) are required; the
+        others may be missing (reported as nan; ``homogeneous`` None without profiles).
+    average_strain : float
+        Averages use the samples with ``strain >= strain[-1] - average_strain``.
+    steps : int
+        Time steps of the shear part.
+    wall_time : float
+        Wall-clock seconds of the whole run.
+    shear_wall_time : float, optional
+        Seconds of the shear part alone, for ``particle_steps_per_s`` (default ``wall_time``).
+    engine : str
+        Engine name.
+    extra : dict, optional
+        Engine details carried into :attr:`ShearResult.extra`.
+    """
+    strain = np.asarray(samples["strain"], dtype=float)
+    stress = np.asarray(samples["stress"], dtype=float)
+    if stress.ndim == 2 and stress.shape[1] == 6:
+        full = np.empty((stress.shape[0], 3, 3))
+        for (i, j), c in zip(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)), range(6)):
+            full[:, i, j] = stress[:, c]
+            full[:, j, i] = stress[:, c]
+        stress = full
+    if stress.ndim != 3 or stress.shape[1:] != (3, 3) or stress.shape[0] != strain.size:
+        raise ValueError(f"stress must have shape (n, 3, 3) with n = len(strain), got {stress.shape}")
+    if strain.size == 0:
+        raise ValueError("no samples: the run was shorter than one sampling interval")
+    if average_strain <= 0:
+        raise ValueError(f"average_strain must be > 0, got {average_strain}")
+    sel = strain >= strain[-1] - average_strain - 1e-12
+    pt = np.trace(stress[sel], axis1=1, axis2=2) / 3.0
+    tau = stress[sel, 0, 2]
+    p_avg = block_average(pt)
+    t_avg = block_average(tau)
+    eta = ratio_average(tau, pt)
+    mean_t = stress[sel].mean(axis=0)
+    err_t = np.zeros((3, 3))
+    for i in range(3):
+        for j in range(3):
+            err_t[i, j] = block_average(stress[sel, i, j]).sem
+    z = _avg(samples, "coordination", sel)
+    prof: dict[str, np.ndarray] = {}
+    homog: bool | None = None
+    hv = hp = math.nan
+    vp = samples.get("velocity_profile")
+    pp = samples.get("phi_profile")
+    if vp is not None and pp is not None and np.size(vp) and np.size(pp):
+        vp = np.asarray(vp, dtype=float)[sel]
+        pp = np.asarray(pp, dtype=float)[sel]
+        nb = vp.shape[1]
+        zc = (np.arange(nb) + 0.5) / nb
+        prof = {"z": zc, "velocity": vp.mean(axis=0) + (zc - 0.5), "phi": pp.mean(axis=0)}
+        homog, hv, hp = homogeneity(vp, pp, scene.phi)
+    sw = wall_time if shear_wall_time is None else shear_wall_time
+    p = p_avg.mean
+    return ShearResult(
+        scene=scene,
+        pressure=p,
+        pressure_err=p_avg.sem,
+        shear_stress=t_avg.mean,
+        shear_stress_err=t_avg.sem,
+        stress_ratio=eta.mean,
+        stress_ratio_err=eta.sem,
+        stress=mean_t,
+        stress_err=err_t,
+        coordination=z.mean,
+        coordination_err=z.sem,
+        z2=_avg(samples, "z2", sel).mean,
+        z_ext=_avg(samples, "z_ext", sel).mean,
+        z_com=_avg(samples, "z_com", sel).mean,
+        mean_overlap=_avg(samples, "overlap", sel).mean,
+        granular_temperature=_avg(samples, "temperature", sel).mean,
+        inertial_number=scene.gamma_hat / math.sqrt(p) if p > 0 else math.inf,
+        homogeneous=homog,
+        homogeneity_velocity=hv,
+        homogeneity_phi=hp,
+        profiles=prof,
+        steps=int(steps),
+        strain=float(strain[-1]),
+        average_strain=float(strain[-1] - strain[sel][0]) if sel.any() else 0.0,
+        n_samples=int(sel.sum()),
+        wall_time=float(wall_time),
+        particle_steps_per_s=scene.n_particles * steps / sw if sw > 0 else math.nan,
+        engine=engine,
+        code_version=code_version(),
+        converged=p_avg.converged,
+        extra=dict(extra or {}),
+    )

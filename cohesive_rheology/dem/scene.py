@@ -1,0 +1,348 @@
+"""The physical inputs of one homogeneous-shear DEM run (Gu, Chialvo & Sundaresan 2014, Sec. II).
+
+Scaled units throughout: particle diameter ``d = 1``, solid density ``rho_s = 1`` and normal
+stiffness ``k_n = 1``.  For Hookean contact ``k_n`` is a force per length, so stresses are in
+units of ``k_n / d``; for Hertzian contact ``k_n`` is a stress (Eq. (1) with ``f(x) = sqrt(x)``),
+so stresses are in units of ``k_n``.  In both cases the scaled shear rate ``gamma_hat`` is the
+shear rate in these units (``gamma_hat = gdot d / sqrt(k/(rho_s d))`` Hookean,
+``gdot d / sqrt(k/rho_s)`` Hertz).
+
+Geometry: a cubic periodic box, flow along x, gradient along z (Lees-Edwards boundaries in z),
+vorticity along y, so that ``tau = sigma_xz`` as in the paper.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+__all__ = ["Scene", "CONTACT_MODELS", "COHESION_MODELS", "PHI_MAX", "MIN_PARTICLES"]
+
+CONTACT_MODELS = ("hookean", "hertz")
+COHESION_MODELS = ("none", "vdw", "rognon")
+PHI_MAX = 0.70
+MIN_PARTICLES = 50
+#: Neighbour-list skin (in d) the built-in engine adds to the interaction range; used to check
+#: that the box is large enough for a unique minimum image.
+MIN_SKIN = 0.05
+
+
+def _check_real(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        try:
+            import numpy as np
+
+            if isinstance(value, np.generic) and np.isrealobj(value) and value.ndim == 0:
+                value = float(value)
+            else:
+                raise TypeError
+        except TypeError:
+            raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    value = float(value)
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One state point of homogeneous simple shear of monodisperse spheres (scaled units).
+
+    Parameters
+    ----------
+    phi : float
+        Solid volume fraction, ``0 < phi <= 0.70``.  The preparation reaches up to about 0.66.
+    gamma_hat : float
+        Scaled shear rate (> 0), ``gdot d / sqrt(k/(rho_s d))`` (Hookean) or
+        ``gdot d / sqrt(k/rho_s)`` (Hertz).
+    mu : float
+        Interparticle friction coefficient (>= 0), Coulomb limit ``|F_t| <= mu |F_n|`` applied
+        to the contact force of Eq. (1).
+    contact : {"hookean", "hertz"}
+        Spring-dashpot law, Eqs. (1)-(2): ``f(x) = 1`` (Hookean) or ``f(x) = sqrt(x)`` (Hertz).
+    cohesion : {"none", "vdw", "rognon"}
+        Cohesive force: none, van der Waals Eq. (3), or Rognon et al. Eq. (4) (Hookean only).
+    bond : float
+        Modified Bond number Bo* (>= 0) as defined in Sec. II for each model:
+        Hookean + vdW ``A / (24 k theta^2 d^2)``; Hertz + vdW ``A / (24 k theta^2 d^3)``;
+        Rognon ``N_A / (k d)``.  Must be 0 with ``cohesion="none"``.
+    n_particles : int
+        Number of spheres (>= 50).
+    seed : int
+        Seed of the random initial packing (>= 0); a scene is reproducible.
+    restitution : float
+        Normal restitution coefficient e in (0, 1] that fixes gamma_n (Sec. II).  For Hertz
+        the same ``gamma_n / sqrt(k_n / m_eff)`` is used, so e then depends on impact velocity.
+    dt_fraction : float
+        Time step as a fraction of the binary collision time ``t_c`` (default 1/50), in (0, 0.5].
+    theta : float
+        ``s_min / d`` where the vdW force saturates (default 4e-5), in (0, 0.01].
+    s_max : float
+        vdW cutoff gap in units of d (default 0.25), ``theta < s_max <= 0.5``.
+    kt_over_kn : float
+        Tangential to normal stiffness ratio (default 2/7), in (0, 1].
+    hertz_overlap_ref : float
+        Reference overlap ``delta/d`` (default 0.01) at which the Hertz collision time, and so
+        the time step, is evaluated: the Hertz contact stiffens as ``sqrt(delta)``.  Unused for
+        Hookean contact.  In (0, 0.2].
+
+    Notes
+    -----
+    All derived quantities (box size, mass, damping, ``t_c``, ``dt``, Hamaker constant,
+    ``N_A``) are properties computed from these inputs, in scaled units.
+    """
+
+    phi: float
+    gamma_hat: float
+    mu: float = 0.1
+    contact: str = "hookean"
+    cohesion: str = "none"
+    bond: float = 0.0
+    n_particles: int = 2000
+    seed: int = 0
+    restitution: float = 0.7
+    dt_fraction: float = 1.0 / 50.0
+    theta: float = 4e-5
+    s_max: float = 0.25
+    kt_over_kn: float = 2.0 / 7.0
+    hertz_overlap_ref: float = 0.01
+
+    # ------------------------------------------------------------------ validation
+    def __post_init__(self) -> None:
+        def setf(name: str, value: float) -> None:
+            object.__setattr__(self, name, value)
+
+        phi = _check_real("phi", self.phi)
+        if not 0.0 < phi <= PHI_MAX:
+            raise ValueError(f"phi must be in (0, {PHI_MAX}], got {phi}")
+        gamma_hat = _check_real("gamma_hat", self.gamma_hat)
+        if gamma_hat <= 0.0:
+            raise ValueError(f"gamma_hat must be > 0, got {gamma_hat}")
+        mu = _check_real("mu", self.mu)
+        if mu < 0.0:
+            raise ValueError(f"mu must be >= 0, got {mu}")
+        if not isinstance(self.contact, str) or self.contact.lower() not in CONTACT_MODELS:
+            raise ValueError(f"contact must be one of {CONTACT_MODELS}, got {self.contact!r}")
+        if not isinstance(self.cohesion, str) or self.cohesion.lower() not in COHESION_MODELS:
+            raise ValueError(f"cohesion must be one of {COHESION_MODELS}, got {self.cohesion!r}")
+        contact = self.contact.lower()
+        cohesion = self.cohesion.lower()
+        bond = _check_real("bond", self.bond)
+        if bond < 0.0:
+            raise ValueError(f"bond (Bo*) must be >= 0, got {bond}")
+        if cohesion == "none" and bond != 0.0:
+            raise ValueError(
+                f"bond={bond} given with cohesion='none'; choose cohesion='vdw' or 'rognon', "
+                "or set bond=0 for the noncohesive model"
+            )
+        if cohesion == "rognon" and contact != "hookean":
+            raise ValueError(
+                "cohesion='rognon' (Eq. (4)) is defined in the paper for contact='hookean' only, "
+                f"got contact={contact!r}"
+            )
+        n = self.n_particles
+        if isinstance(n, bool) or not isinstance(n, int):
+            try:
+                import numpy as np
+
+                if isinstance(n, np.integer):
+                    n = int(n)
+                else:
+                    raise TypeError
+            except TypeError:
+                raise ValueError(f"n_particles must be an integer, got {n!r}") from None
+        if n < MIN_PARTICLES:
+            raise ValueError(f"n_particles must be >= {MIN_PARTICLES}, got {n}")
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, int):
+            try:
+                import numpy as np
+
+                if isinstance(seed, np.integer):
+                    seed = int(seed)
+                else:
+                    raise TypeError
+            except TypeError:
+                raise ValueError(f"seed must be a non-negative integer, got {seed!r}") from None
+        if seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {seed}")
+        e = _check_real("restitution", self.restitution)
+        if not 0.0 < e <= 1.0:
+            raise ValueError(f"restitution must be in (0, 1], got {e}")
+        dtf = _check_real("dt_fraction", self.dt_fraction)
+        if not 0.0 < dtf <= 0.5:
+            raise ValueError(f"dt_fraction (time step / t_c) must be in (0, 0.5], got {dtf}")
+        theta = _check_real("theta", self.theta)
+        if not 0.0 < theta <= 0.01:
+            raise ValueError(f"theta (s_min/d) must be in (0, 0.01], got {theta}")
+        s_max = _check_real("s_max", self.s_max)
+        if not theta < s_max <= 0.5:
+            raise ValueError(f"s_max must be in (theta={theta}, 0.5] (units of d), got {s_max}")
+        ktkn = _check_real("kt_over_kn", self.kt_over_kn)
+        if not 0.0 < ktkn <= 1.0:
+            raise ValueError(f"kt_over_kn must be in (0, 1], got {ktkn}")
+        dref = _check_real("hertz_overlap_ref", self.hertz_overlap_ref)
+        if not 0.0 < dref <= 0.2:
+            raise ValueError(f"hertz_overlap_ref must be in (0, 0.2], got {dref}")
+
+        setf("phi", phi)
+        setf("gamma_hat", gamma_hat)
+        setf("mu", mu)
+        setf("contact", contact)
+        setf("cohesion", cohesion)
+        setf("bond", bond)
+        setf("n_particles", n)
+        setf("seed", seed)
+        setf("restitution", e)
+        setf("dt_fraction", dtf)
+        setf("theta", theta)
+        setf("s_max", s_max)
+        setf("kt_over_kn", ktkn)
+        setf("hertz_overlap_ref", dref)
+
+        if self.box_length < 2.0 * (self.r_cut + MIN_SKIN):
+            raise ValueError(
+                f"n_particles={n} at phi={phi} gives a box of {self.box_length:.3f} d, smaller than "
+                f"twice the interaction range {self.r_cut:.3f} d plus skin; use more particles"
+                + (" or a smaller s_max" if cohesion == "vdw" else "")
+            )
+
+    # ------------------------------------------------------------------ derived quantities
+    @property
+    def diameter(self) -> float:
+        """Particle diameter d (= 1)."""
+        return 1.0
+
+    @property
+    def density(self) -> float:
+        """Solid density rho_s (= 1)."""
+        return 1.0
+
+    @property
+    def k_n(self) -> float:
+        """Normal stiffness k_n (= 1): force/length (Hookean) or stress (Hertz)."""
+        return 1.0
+
+    @property
+    def k_t(self) -> float:
+        """Tangential stiffness k_t = (k_t/k_n) k_n, Eq. (2)."""
+        return self.kt_over_kn * self.k_n
+
+    @property
+    def mass(self) -> float:
+        """Particle mass m = rho_s pi d^3 / 6."""
+        return self.density * math.pi * self.diameter**3 / 6.0
+
+    @property
+    def m_eff(self) -> float:
+        """Effective mass of a pair, m_i m_j / (m_i + m_j) = m / 2."""
+        return 0.5 * self.mass
+
+    @property
+    def volume(self) -> float:
+        """Box volume V = N m / (rho_s phi)."""
+        return self.n_particles * self.mass / (self.density * self.phi)
+
+    @property
+    def box_length(self) -> float:
+        """Edge of the cubic periodic box, V^(1/3) (units of d)."""
+        return self.volume ** (1.0 / 3.0)
+
+    @property
+    def shear_rate(self) -> float:
+        """Shear rate gdot in scaled units (equals gamma_hat since d = rho_s = k_n = 1)."""
+        return self.gamma_hat
+
+    @property
+    def gamma_n(self) -> float:
+        """Normal damping gamma_n (1/time) from e = exp(-gamma_n pi / sqrt(4 k_n/m_eff - gamma_n^2)).
+
+        Sec. II, Hookean definition; Hertz uses the same gamma_n / sqrt(k_n / m_eff).
+        """
+        log_e = -math.log(self.restitution)
+        omega0 = math.sqrt(self.k_n / self.m_eff)
+        return 2.0 * omega0 * log_e / math.sqrt(math.pi**2 + log_e**2)
+
+    @property
+    def gamma_t(self) -> float:
+        """Tangential damping gamma_t (= 0, Sec. II)."""
+        return 0.0
+
+    @property
+    def t_c(self) -> float:
+        """Binary collision time (scaled time units).
+
+        Hookean: ``pi / sqrt(k_n/m_eff - gamma_n^2/4)`` exactly.  Hertz: the same expression with
+        the stiffness and damping multiplied by ``f(delta_ref d/4) = sqrt(delta_ref/4)``, i.e. the
+        linearised Hertz contact at the reference overlap ``hertz_overlap_ref``.
+        """
+        w2 = self.k_n / self.m_eff - 0.25 * self.gamma_n**2
+        t = math.pi / math.sqrt(w2)
+        if self.contact == "hertz":
+            t /= (self.hertz_overlap_ref * self.diameter / 4.0) ** 0.25
+        return t
+
+    @property
+    def dt(self) -> float:
+        """Time step ``dt_fraction * t_c``."""
+        return self.dt_fraction * self.t_c
+
+    @property
+    def s_min(self) -> float:
+        """Gap below which the vdW force of Eq. (3) saturates, ``theta d``."""
+        return self.theta * self.diameter
+
+    @property
+    def hamaker(self) -> float:
+        """Hamaker constant A of Eq. (3) from Bo* (0 unless cohesion='vdw').
+
+        Hookean: ``A = 24 Bo* k theta^2 d^2``; Hertz: ``A = 24 Bo* k theta^2 d^3`` (Sec. II).
+        """
+        if self.cohesion != "vdw":
+            return 0.0
+        power = 2 if self.contact == "hookean" else 3
+        return 24.0 * self.bond * self.k_n * self.theta**2 * self.diameter**power
+
+    @property
+    def n_a(self) -> float:
+        """Rognon cohesion strength N_A = Bo* k d of Eq. (4) (0 unless cohesion='rognon')."""
+        if self.cohesion != "rognon":
+            return 0.0
+        return self.bond * self.k_n * self.diameter
+
+    @property
+    def r_cut(self) -> float:
+        """Centre-distance range of the pair interactions: d + s_max with vdW, d otherwise."""
+        if self.cohesion == "vdw" and self.bond > 0.0:
+            return self.diameter + self.s_max * self.diameter
+        return self.diameter
+
+    @property
+    def stress_unit(self) -> str:
+        """Unit of the scaled stresses: 'k/d' (Hookean) or 'k' (Hertz)."""
+        return "k/d" if self.contact == "hookean" else "k"
+
+    @property
+    def steps_per_strain(self) -> float:
+        """Number of time steps per unit strain, ``1 / (gdot dt)``."""
+        return 1.0 / (self.shear_rate * self.dt)
+
+    # ------------------------------------------------------------------ conversions
+    def replace(self, **changes: Any) -> "Scene":
+        """A copy with some inputs changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The inputs as a plain dict (JSON-serialisable)."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> "Scene":
+        """Inverse of :meth:`to_dict`; unknown keys are refused."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        extra = set(data) - names
+        if extra:
+            raise ValueError(f"unknown Scene fields {sorted(extra)}; valid: {sorted(names)}")
+        return cls(**data)
