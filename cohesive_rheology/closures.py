@@ -707,7 +707,7 @@ def volume_fraction(p_hat: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, par
             _check("p_hat", ph, ~((ph > 0.0) & np.isfinite(ph)), "0 < p_hat < inf")
             _check("gamma_hat", g, ~((g > 0.0) & np.isfinite(g)), "0 < gamma_hat < inf")
             _check("bond", b, ~((b >= 0.0) & np.isfinite(b)), "0 <= bond < inf (Bo*)")
-    ph, g, b = np.broadcast_arrays(ph, g, b)
+    ph, g, b = (np.atleast_1d(x) for x in np.broadcast_arrays(ph, g, b))
     phi_c, chi, eps, a_qs, a_int = params.require("phi_c", "chi", "eps", "alpha_qs",
                                                   "alpha_int")
     cohesive = b > 0.0
@@ -760,4 +760,4 @@ def volume_fraction(p_hat: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, par
             f"Eq. (10) within 0 < phi < {PHI_MAX:.4f} (phi > phi_a = {params.phi_a} when "
             f"Bo* > 0); first such p_hat = {float(ph[bad].flat[0])!r} at gamma_hat = "
             f"{float(g[bad].flat[0])!r}, bond = {float(b[bad].flat[0])!r}")
-    return _out(out, scalar)
+    return float(out[0]) if scalar else out
