@@ -292,7 +292,7 @@ def parameter_table_markdown() -> str:
     rows = _data_rows()
     out = ["# Model parameters and their provenance", "",
            "Generated from `cohesive_rheology/data/parameter_sets.csv` by "
-           "`python -m cohesive_rheology.parameters`; do not edit by hand.", "",
+           "`cohesive-rheology params --markdown > docs/parameters.md`; do not edit by hand.", "",
            "Pressures are scaled by k/d (Hookean) or k (Hertz); shear rates by "
            "sqrt(k/(rho_s d))/d (Hookean) or sqrt(k/rho_s)/d (Hertz). "
            "'missing' means the closure raises MissingParameterError until the value is fitted.",

@@ -1,0 +1,52 @@
+"""The cohesive-rheology command."""
+
+from __future__ import annotations
+
+import pytest
+
+from cohesive_rheology.cli import build_parser, main
+
+
+def test_help_lists_subcommands(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    for cmd in ("demo", "params", "eval"):
+        assert cmd in out
+
+
+def test_eval_prints_closure_values(capsys):
+    import cohesive_rheology as cr
+
+    assert main(["eval", "0.58", "1e-3", "5e-5", "--set", "hertz-vdw"]) == 0
+    out = capsys.readouterr().out
+    p = cr.pressure(0.58, 1e-3, 5e-5, cr.parameter_set("hertz-vdw", 0.1))
+    assert f"{p:.6g}" in out and "regime = cohesive" in out
+
+
+def test_eval_missing_parameter_is_clean_error(capsys):
+    assert main(["eval", "0.58", "1e-3", "--set", "hookean-vdw"]) == 2
+    assert "alpha_inert" in capsys.readouterr().err
+
+
+def test_params_lists_sets(capsys):
+    assert main(["params"]) == 0
+    out = capsys.readouterr().out
+    assert "hertz-vdw" in out and "complete" in out and "missing alpha_inert" in out
+
+
+def test_demo_model_figures(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    assert main(["demo", str(tmp_path), "--skip-dem", "--skip-continuum"]) == 0
+    out = capsys.readouterr().out
+    pngs = sorted(p.name for p in tmp_path.glob("*.png"))
+    assert "regime_map_hertz-vdw_mu0.1.png" in pngs
+    assert "fig01_pressure_hertz-vdw_mu0.1.png" in pngs
+    assert "fig11_stress_ratio_hertz-vdw_mu0.1.png" in pngs
+    assert str(tmp_path) in out
+    assert all((tmp_path / n).stat().st_size > 10_000 for n in pngs)
+
+
+def test_parser_builds():
+    assert build_parser().prog == "cohesive-rheology"
