@@ -51,7 +51,7 @@ HOMOGENEITY_PHI_TOL = 0.08
 #: Keys of the sample dict accepted by :func:`result_from_samples` (all arrays over samples).
 SAMPLE_KEYS = (
     "strain",  # (n,) accumulated shear strain gdot t at each sample
-    "stress",  # (n, 3, 3) instantaneous stress tensor, Eq. (5), scaled units
+    "stress",  # (n, 3, 3) stress (pressure) tensor of Eq. (5), compression positive, scaled units
     "coordination",  # (n,) Z = 2 * contacts / N (contacts with overlap)
     "z2",  # (n,) Z_2: mean coordination of particles with >= 2 contacts
     "z_ext",  # (n,) contacts in the extension quadrants (n_x n_z > 0), per particle, x2
@@ -271,11 +271,14 @@ class ShearResult:
     pressure, pressure_err : float
         p = tr(sigma)/3 of Eq. (5) and its standard error (blocking).
     shear_stress, shear_stress_err : float
-        tau = sigma_xz and its standard error.
+        tau and its standard error.  The tensor is kept compression-positive (the pressure
+        tensor, as LAMMPS's ``compute pressure``), so for shear ``u_x = gdot z``
+        ``tau = -stress[0, 2] > 0``: the paper's tau = sigma_xz with tension-positive sign.
     stress_ratio, stress_ratio_err : float
         eta = tau / p (ratio of means) and its standard error.
     stress, stress_err : ndarray, shape (3, 3)
-        Full mean stress tensor (x flow, y vorticity, z gradient) and its errors.
+        Full mean stress tensor of Eq. (5), compression positive (x flow, y vorticity,
+        z gradient), and its errors; ``pressure = trace / 3``.
     coordination, coordination_err : float
         Z, contacts with overlap per particle.
     z2, z_ext, z_com : float
@@ -432,7 +435,9 @@ def result_from_samples(
         The inputs.
     samples : mapping
         Arrays over equally spaced samples, keys from :data:`SAMPLE_KEYS`.  ``strain`` and
-        ``stress`` (shape (n, 3, 3), or (n, 6) as xx, yy, zz, xy, xz, yz) are required; the
+        ``stress`` (shape (n, 3, 3), or (n, 6) as xx, yy, zz, xy, xz, yz; compression positive,
+        i.e. the pressure tensor ``(sum m v'v' + sum r_ij F_ij) / V`` that LAMMPS's
+        ``compute pressure`` returns, so ``tau = -stress_xz``) are required; the
         others may be missing (reported as nan; ``homogeneous`` None without profiles).
     average_strain : float
         Averages use the samples with ``strain >= strain[-1] - average_strain``.
@@ -463,7 +468,7 @@ def result_from_samples(
         raise ValueError(f"average_strain must be > 0, got {average_strain}")
     sel = strain >= strain[-1] - average_strain - 1e-12
     pt = np.trace(stress[sel], axis1=1, axis2=2) / 3.0
-    tau = stress[sel, 0, 2]
+    tau = -stress[sel, 0, 2]  # compression-positive tensor: tau = -sigma_xz > 0 for u_x = gdot z
     p_avg = block_average(pt)
     t_avg = block_average(tau)
     eta = ratio_average(tau, pt)

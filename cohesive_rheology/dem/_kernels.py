@@ -1,0 +1,753 @@
+"""Numba kernels of the built-in DEM engine (plain arrays in, plain arrays out).
+
+Conventions
+-----------
+* Cubic periodic box of edge ``L``; flow along x, gradient along z, Lees-Edwards (LE) boundaries
+  in z: the image of a particle at ``z + L`` sits at ``x + offset`` and moves with
+  ``v_x + gdot L``; ``offset = gdot L t (mod L)``.
+* Velocities are *peculiar*: ``c = v - gdot (z - L/2) e_x``.  Newton's law in the lab frame then
+  reads ``dx/dt = c + gdot (z - L/2) e_x``, ``dc/dt = F/m - gdot c_z e_x`` exactly, and a particle
+  crossing a z boundary keeps its peculiar velocity.  The relative velocity of a pair is
+  ``c_i - c_j + gdot dz e_x`` with ``dz`` the minimum-image separation, which contains the LE
+  velocity jump for pairs straddling the boundary.
+* Pairs live in a half Verlet list (CSR: ``nl_start``, ``nl_j``, ``i < j``) of all pairs within
+  ``r_list = r_cut + skin``, built from a cell list in O(N).  The tangential spring of each pair
+  (contact history) is stored with the pair and carried over to the new list at every rebuild,
+  so it survives boundary crossings and re-wraps of the LE shift.
+* Contact law Eqs. (1)-(2) (LAMMPS gran/hooke/history and gran/hertz/history): normal
+  ``f(delta d/4) [k_n delta - gamma_n m_eff v_n]``, tangential ``-f k_t u_t`` (gamma_t = 0),
+  ``|F_t| <= mu |F_n|`` with F_n the contact force of Eq. (1); u_t is projected onto the
+  tangent plane every step.  Cohesion: vdW Eq. (3), saturated below s_min and cut at s_max, or
+  Rognon Eq. (4) in contact.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# indices into the parameter vector ``prm``
+P_DIAM = 0
+P_KN = 1
+P_KT = 2
+P_GN = 3
+P_MEFF = 4
+P_MU = 5
+P_HERTZ = 6
+P_COH = 7
+P_HAM = 8
+P_SMIN = 9
+P_SMAX = 10
+P_NA = 11
+P_MASS = 12
+P_INERTIA = 13
+P_DRAG = 14
+N_PRM = 15
+
+COH_NONE = 0
+COH_VDW = 1
+COH_ROGNON = 2
+
+# run_steps status codes
+OK = 0
+NEED_CAPACITY = 1
+OVERLAP_BLOWUP = 2
+VELOCITY_BLOWUP = 3
+
+# accumulator layout: [0:9] contact virial sum(r_ij F_ij) (row-major), [9:18] kinetic sum(m c c),
+# [18] number of accumulated steps
+N_ACC = 19
+
+
+def make_params(
+    diam: float,
+    k_n: float,
+    k_t: float,
+    gamma_n: float,
+    m_eff: float,
+    mu: float,
+    hertz: bool,
+    cohesion: int,
+    hamaker: float,
+    s_min: float,
+    s_max: float,
+    n_a: float,
+    mass: float,
+    inertia: float,
+    drag: float = 0.0,
+) -> np.ndarray:
+    """Pack the contact-law constants into the parameter vector the kernels read."""
+    prm = np.zeros(N_PRM)
+    prm[P_DIAM] = diam
+    prm[P_KN] = k_n
+    prm[P_KT] = k_t
+    prm[P_GN] = gamma_n
+    prm[P_MEFF] = m_eff
+    prm[P_MU] = mu
+    prm[P_HERTZ] = 1.0 if hertz else 0.0
+    prm[P_COH] = float(cohesion)
+    prm[P_HAM] = hamaker
+    prm[P_SMIN] = s_min
+    prm[P_SMAX] = s_max
+    prm[P_NA] = n_a
+    prm[P_MASS] = mass
+    prm[P_INERTIA] = inertia
+    prm[P_DRAG] = drag
+    return prm
+
+
+@njit(cache=True)
+def min_image(dx, dy, dz, L, offset):
+    """Minimum-image separation in the LE box (dz first, then the shifted dx, then dy)."""
+    half = 0.5 * L
+    if dz > half:
+        dz -= L
+        dx -= offset
+    elif dz < -half:
+        dz += L
+        dx += offset
+    dx -= L * math.floor(dx / L + 0.5)
+    dy -= L * math.floor(dy / L + 0.5)
+    return dx, dy, dz
+
+
+@njit(cache=True)
+def vdw_force(s, ham, diam, s_min, s_max):
+    """Magnitude (negative = attractive) of the vdW force Eq. (3) at gap ``s``.
+
+    Saturated at ``s_min`` for ``s < s_min`` (overlap included), zero for ``s >= s_max``.
+    """
+    if s >= s_max:
+        return 0.0
+    if s < s_min:
+        s = s_min
+    d = diam
+    d6 = d * d * d * d * d * d
+    a = s + 2.0 * d
+    b = s + d
+    return -ham * d6 / (6.0 * s * s * a * a * b * b * b)
+
+
+@njit(cache=True)
+def wrap_positions(pos, L, offset):
+    """Bring all particles into [0, L)^3, applying the LE x shift on z crossings."""
+    n = pos.shape[0]
+    for i in range(n):
+        z = pos[i, 2]
+        x = pos[i, 0]
+        if z >= L or z < 0.0:
+            k = math.floor(z / L)
+            z -= k * L
+            x -= k * offset
+            if z >= L:
+                z -= L
+                x -= offset
+        x -= L * math.floor(x / L)
+        if x >= L:
+            x -= L
+        y = pos[i, 1]
+        y -= L * math.floor(y / L)
+        if y >= L:
+            y -= L
+        pos[i, 0] = x
+        pos[i, 1] = y
+        pos[i, 2] = z
+
+
+@njit(cache=True)
+def build_neighbor_list(
+    pos, L, offset, r_list, ncell, head, nxt, stamp,
+    old_start, old_j, old_hist, new_start, new_j, new_hist,
+):
+    """Half Verlet list of pairs within ``r_list`` from a cell list, O(N).
+
+    History of pairs already in the old list is copied over.  Returns the number of pairs;
+    if it exceeds the capacity of ``new_j`` nothing beyond capacity is written and the caller
+    must enlarge the arrays and build again.
+    """
+    n = pos.shape[0]
+    cs = L / ncell
+    nc3 = ncell * ncell * ncell
+    for c in range(nc3):
+        head[c] = -1
+        stamp[c] = -1
+    for i in range(n):
+        cx = int(pos[i, 0] / cs)
+        cy = int(pos[i, 1] / cs)
+        cz = int(pos[i, 2] / cs)
+        if cx >= ncell:
+            cx = ncell - 1
+        if cy >= ncell:
+            cy = ncell - 1
+        if cz >= ncell:
+            cz = ncell - 1
+        c = (cz * ncell + cy) * ncell + cx
+        nxt[i] = head[c]
+        head[c] = i
+    rl2 = r_list * r_list
+    cap = new_j.shape[0]
+    m = 0
+    for i in range(n):
+        new_start[i] = m
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        zlo = int(math.floor((zi - r_list) / cs))
+        zhi = int(math.floor((zi + r_list) / cs))
+        ylo = int(math.floor((yi - r_list) / cs))
+        yhi = int(math.floor((yi + r_list) / cs))
+        os_start = old_start[i]
+        os_end = old_start[i + 1]
+        for czr in range(zlo, zhi + 1):
+            sh = 0.0
+            if czr < 0:
+                sh = offset
+            elif czr >= ncell:
+                sh = -offset
+            cz = czr % ncell
+            xlo = int(math.floor((xi + sh - r_list) / cs))
+            xhi = int(math.floor((xi + sh + r_list) / cs))
+            for cyr in range(ylo, yhi + 1):
+                cy = cyr % ncell
+                for cxr in range(xlo, xhi + 1):
+                    cx = cxr % ncell
+                    c = (cz * ncell + cy) * ncell + cx
+                    if stamp[c] == i:
+                        continue
+                    stamp[c] = i
+                    j = head[c]
+                    while j >= 0:
+                        if j > i:
+                            dx, dy, dz = min_image(
+                                xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset
+                            )
+                            if dx * dx + dy * dy + dz * dz < rl2:
+                                if m < cap:
+                                    new_j[m] = j
+                                    h0 = 0.0
+                                    h1 = 0.0
+                                    h2 = 0.0
+                                    for k in range(os_start, os_end):
+                                        if old_j[k] == j:
+                                            h0 = old_hist[k, 0]
+                                            h1 = old_hist[k, 1]
+                                            h2 = old_hist[k, 2]
+                                            break
+                                    new_hist[m, 0] = h0
+                                    new_hist[m, 1] = h1
+                                    new_hist[m, 2] = h2
+                                m += 1
+                        j = nxt[j]
+    new_start[n] = m
+    return m
+
+
+@njit(cache=True)
+def compute_forces(
+    pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
+    force, torque, acc, do_acc,
+):
+    """Pair forces and torques, Eqs. (1)-(4); returns the largest overlap delta.
+
+    ``update_hist``: advance the tangential springs by ``v_t dt`` (a time step) or only read
+    them (a measurement).  ``do_acc``: add the contact virial ``sum r_ij F_ij`` to ``acc[0:9]``.
+    """
+    n = pos.shape[0]
+    d = prm[P_DIAM]
+    rad = 0.5 * d
+    kn = prm[P_KN]
+    kt = prm[P_KT]
+    gn_meff = prm[P_GN] * prm[P_MEFF]
+    mu = prm[P_MU]
+    hertz = prm[P_HERTZ] > 0.5
+    coh = int(prm[P_COH])
+    ham = prm[P_HAM]
+    s_min = prm[P_SMIN]
+    s_max = prm[P_SMAX]
+    n_a = prm[P_NA]
+    rc = d
+    if coh == COH_VDW and ham > 0.0:
+        rc = d + s_max
+    rc2 = rc * rc
+    d6 = d * d * d * d * d * d
+    for i in range(n):
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
+        force[i, 2] = 0.0
+        torque[i, 0] = 0.0
+        torque[i, 1] = 0.0
+        torque[i, 2] = 0.0
+    max_delta = 0.0
+    s00 = 0.0
+    s01 = 0.0
+    s02 = 0.0
+    s10 = 0.0
+    s11 = 0.0
+    s12 = 0.0
+    s20 = 0.0
+    s21 = 0.0
+    s22 = 0.0
+    for i in range(n):
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        fxi = 0.0
+        fyi = 0.0
+        fzi = 0.0
+        txi = 0.0
+        tyi = 0.0
+        tzi = 0.0
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl_j[k]
+            dx, dy, dz = min_image(xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= rc2:
+                if update_hist:
+                    if hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0:
+                        hist[k, 0] = 0.0
+                        hist[k, 1] = 0.0
+                        hist[k, 2] = 0.0
+                continue
+            r = math.sqrt(r2)
+            rinv = 1.0 / r
+            nx = dx * rinv
+            ny = dy * rinv
+            nz = dz * rinv
+            delta = d - r
+            fn = 0.0
+            ftx = 0.0
+            fty = 0.0
+            ftz = 0.0
+            if delta > 0.0:
+                if delta > max_delta:
+                    max_delta = delta
+                vrx = vel[i, 0] - vel[j, 0] + gdot * dz
+                vry = vel[i, 1] - vel[j, 1]
+                vrz = vel[i, 2] - vel[j, 2]
+                vn = vrx * nx + vry * ny + vrz * nz
+                fac = 1.0
+                if hertz:
+                    fac = math.sqrt(0.25 * delta * d)
+                fc = fac * (kn * delta - gn_meff * vn)  # Eq. (1), along n (on i)
+                wsx = rad * (omega[i, 0] + omega[j, 0])
+                wsy = rad * (omega[i, 1] + omega[j, 1])
+                wsz = rad * (omega[i, 2] + omega[j, 2])
+                # tangential velocity at the contact point: v_t - (w_sum x n)
+                vtx = vrx - vn * nx - (wsy * nz - wsz * ny)
+                vty = vry - vn * ny - (wsz * nx - wsx * nz)
+                vtz = vrz - vn * nz - (wsx * ny - wsy * nx)
+                hx = hist[k, 0]
+                hy = hist[k, 1]
+                hz = hist[k, 2]
+                if update_hist:
+                    hx += vtx * dt
+                    hy += vty * dt
+                    hz += vtz * dt
+                hn = hx * nx + hy * ny + hz * nz  # keep u_t in the tangent plane
+                hx -= hn * nx
+                hy -= hn * ny
+                hz -= hn * nz
+                ktf = fac * kt
+                ftx = -ktf * hx  # Eq. (2), gamma_t = 0
+                fty = -ktf * hy
+                ftz = -ktf * hz
+                ft2 = ftx * ftx + fty * fty + ftz * ftz
+                fmax = mu * abs(fc)
+                if ft2 > fmax * fmax:
+                    ft = math.sqrt(ft2)
+                    sc = fmax / ft
+                    hx *= sc
+                    hy *= sc
+                    hz *= sc
+                    ftx *= sc
+                    fty *= sc
+                    ftz *= sc
+                if update_hist:
+                    hist[k, 0] = hx
+                    hist[k, 1] = hy
+                    hist[k, 2] = hz
+                fn = fc
+                if coh == COH_ROGNON:
+                    fn -= math.sqrt(4.0 * kn * n_a * delta)  # Eq. (4)
+                # torque on i and on j: -R n x F_t (F_t acting on i)
+                tqx = -rad * (ny * ftz - nz * fty)
+                tqy = -rad * (nz * ftx - nx * ftz)
+                tqz = -rad * (nx * fty - ny * ftx)
+                txi += tqx
+                tyi += tqy
+                tzi += tqz
+                torque[j, 0] += tqx
+                torque[j, 1] += tqy
+                torque[j, 2] += tqz
+            else:
+                if update_hist:
+                    if hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0:
+                        hist[k, 0] = 0.0
+                        hist[k, 1] = 0.0
+                        hist[k, 2] = 0.0
+            if coh == COH_VDW:
+                s = r - d
+                if s < s_max:
+                    if s < s_min:
+                        s = s_min
+                    a = s + 2.0 * d
+                    b = s + d
+                    fn -= ham * d6 / (6.0 * s * s * a * a * b * b * b)  # Eq. (3)
+            fx = fn * nx + ftx
+            fy = fn * ny + fty
+            fz = fn * nz + ftz
+            fxi += fx
+            fyi += fy
+            fzi += fz
+            force[j, 0] -= fx
+            force[j, 1] -= fy
+            force[j, 2] -= fz
+            if do_acc:
+                s00 += dx * fx
+                s01 += dx * fy
+                s02 += dx * fz
+                s10 += dy * fx
+                s11 += dy * fy
+                s12 += dy * fz
+                s20 += dz * fx
+                s21 += dz * fy
+                s22 += dz * fz
+        force[i, 0] += fxi
+        force[i, 1] += fyi
+        force[i, 2] += fzi
+        torque[i, 0] += txi
+        torque[i, 1] += tyi
+        torque[i, 2] += tzi
+    if do_acc:
+        acc[0] += s00
+        acc[1] += s01
+        acc[2] += s02
+        acc[3] += s10
+        acc[4] += s11
+        acc[5] += s12
+        acc[6] += s20
+        acc[7] += s21
+        acc[8] += s22
+    return max_delta
+
+
+@njit(cache=True)
+def _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag):
+    n = vel.shape[0]
+    damp = 1.0
+    if drag > 0.0:
+        damp = 1.0 / (1.0 + drag * half_dt)
+    for i in range(n):
+        vz = vel[i, 2] + half_dt * force[i, 2] * inv_m
+        vel[i, 0] = (vel[i, 0] + half_dt * (force[i, 0] * inv_m - gdot * vz)) * damp
+        vel[i, 1] = (vel[i, 1] + half_dt * force[i, 1] * inv_m) * damp
+        vel[i, 2] = vz * damp
+        omega[i, 0] = (omega[i, 0] + half_dt * torque[i, 0] * inv_i) * damp
+        omega[i, 1] = (omega[i, 1] + half_dt * torque[i, 1] * inv_i) * damp
+        omega[i, 2] = (omega[i, 2] + half_dt * torque[i, 2] * inv_i) * damp
+
+
+@njit(cache=True)
+def run_steps(
+    pos, vel, omega, force, torque, disp,
+    nl_start, nl_j, hist, nb_start, nb_j, nb_hist, head, nxt, stamp,
+    L, ncell, r_list, skin, gdot, prm, dt, n_steps, sf, acc, overlap_limit, vel_limit,
+):
+    """Integrate ``n_steps`` velocity-Verlet steps of sheared (LE) dynamics.
+
+    ``sf`` holds the float state ``[time, offset, time_of_last_build, max_speed]`` and is
+    updated in place.  The contact virial and kinetic stress of every step are added to ``acc``.
+    The Verlet list is rebuilt when ``2 max|non-affine displacement| + gdot r_list t_since``
+    could exceed ``skin`` within the next step.
+
+    Returns
+    -------
+    status, steps_done, n_rebuilds, needed_capacity, max_delta
+        ``status`` is OK, NEED_CAPACITY (enlarge ``nl_j``/``hist`` to ``needed_capacity``
+        and call again; the state is consistent), OVERLAP_BLOWUP or VELOCITY_BLOWUP.
+    """
+    n = pos.shape[0]
+    mass = prm[P_MASS]
+    inv_m = 1.0 / mass
+    inv_i = 1.0 / prm[P_INERTIA]
+    drag = prm[P_DRAG]
+    half_dt = 0.5 * dt
+    halfL = 0.5 * L
+    rebuilds = 0
+    max_delta = 0.0
+    vmax = sf[3]
+    for step in range(n_steps):
+        # ---- list validity over the coming step
+        md2 = 0.0
+        for i in range(n):
+            q = disp[i, 0] * disp[i, 0] + disp[i, 1] * disp[i, 1] + disp[i, 2] * disp[i, 2]
+            if q > md2:
+                md2 = q
+        tsb = sf[0] - sf[2] + dt
+        worst = 2.0 * (math.sqrt(md2) + 1.5 * vmax * dt) + abs(gdot) * r_list * tsb
+        if worst > skin:
+            m = build_neighbor_list(
+                pos, L, sf[1], r_list, ncell, head, nxt, stamp,
+                nl_start, nl_j, hist, nb_start, nb_j, nb_hist,
+            )
+            if m > nl_j.shape[0]:
+                return NEED_CAPACITY, step, rebuilds, m, max_delta
+            for i in range(n + 1):
+                nl_start[i] = nb_start[i]
+            for k in range(m):
+                nl_j[k] = nb_j[k]
+                hist[k, 0] = nb_hist[k, 0]
+                hist[k, 1] = nb_hist[k, 1]
+                hist[k, 2] = nb_hist[k, 2]
+            for i in range(n):
+                disp[i, 0] = 0.0
+                disp[i, 1] = 0.0
+                disp[i, 2] = 0.0
+            sf[2] = sf[0]
+            rebuilds += 1
+        # ---- first half kick
+        _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag)
+        # ---- drift (affine streaming + peculiar), LE shift, wrap
+        off = sf[1] + gdot * L * dt
+        off -= L * math.floor(off / L)
+        sf[1] = off
+        sf[0] += dt
+        vmax2 = 0.0
+        for i in range(n):
+            cx = vel[i, 0]
+            cy = vel[i, 1]
+            cz = vel[i, 2]
+            q = cx * cx + cy * cy + cz * cz
+            if q > vmax2:
+                vmax2 = q
+            z = pos[i, 2]
+            x = pos[i, 0] + (cx + gdot * (z + 0.5 * cz * dt - halfL)) * dt
+            y = pos[i, 1] + cy * dt
+            z += cz * dt
+            disp[i, 0] += cx * dt
+            disp[i, 1] += cy * dt
+            disp[i, 2] += cz * dt
+            if z >= L:
+                z -= L
+                x -= off
+            elif z < 0.0:
+                z += L
+                x += off
+            if x >= L or x < 0.0:
+                x -= L * math.floor(x / L)
+                if x >= L:
+                    x -= L
+            if y >= L:
+                y -= L
+            elif y < 0.0:
+                y += L
+            if z >= L:  # round-off at the upper edge
+                z -= L
+                x -= off
+                x -= L * math.floor(x / L)
+            pos[i, 0] = x
+            pos[i, 1] = y
+            pos[i, 2] = z
+        vmax = math.sqrt(vmax2)
+        sf[3] = vmax
+        if not (vmax < vel_limit):
+            return VELOCITY_BLOWUP, step, rebuilds, 0, max_delta
+        # ---- forces at the new positions
+        md = compute_forces(
+            pos, vel, omega, nl_start, nl_j, hist, L, off, gdot, prm, dt, True,
+            force, torque, acc, True,
+        )
+        if md > max_delta:
+            max_delta = md
+        if md > overlap_limit:
+            return OVERLAP_BLOWUP, step + 1, rebuilds, 0, max_delta
+        # ---- second half kick and kinetic stress
+        _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag)
+        k00 = 0.0
+        k01 = 0.0
+        k02 = 0.0
+        k11 = 0.0
+        k12 = 0.0
+        k22 = 0.0
+        for i in range(n):
+            cx = vel[i, 0]
+            cy = vel[i, 1]
+            cz = vel[i, 2]
+            k00 += cx * cx
+            k01 += cx * cy
+            k02 += cx * cz
+            k11 += cy * cy
+            k12 += cy * cz
+            k22 += cz * cz
+        acc[9] += mass * k00
+        acc[10] += mass * k01
+        acc[11] += mass * k02
+        acc[12] += mass * k01
+        acc[13] += mass * k11
+        acc[14] += mass * k12
+        acc[15] += mass * k02
+        acc[16] += mass * k12
+        acc[17] += mass * k22
+        acc[18] += 1.0
+    return OK, n_steps, rebuilds, 0, max_delta
+
+
+@njit(cache=True)
+def contact_statistics(pos, nl_start, nl_j, L, offset, diam, counts):
+    """Contacts (overlap > 0) per particle in ``counts``; returns
+    ``(n_contacts, n_extension, n_compression, sum_overlap)``.
+
+    Extension quadrants: ``n_x n_z > 0``; compression: ``n_x n_z < 0`` (shear u_x = gdot z);
+    pairs with ``n_x n_z = 0`` count half to each.
+    """
+    n = pos.shape[0]
+    for i in range(n):
+        counts[i] = 0
+    nc = 0
+    n_ext = 0.0
+    n_com = 0.0
+    sum_ov = 0.0
+    d2 = diam * diam
+    for i in range(n):
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl_j[k]
+            dx, dy, dz = min_image(
+                pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2], L, offset
+            )
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 < d2:
+                nc += 1
+                counts[i] += 1
+                counts[j] += 1
+                sum_ov += diam - math.sqrt(r2)
+                q = dx * dz
+                if q > 0.0:
+                    n_ext += 1.0
+                elif q < 0.0:
+                    n_com += 1.0
+                else:
+                    n_ext += 0.5
+                    n_com += 0.5
+    return nc, n_ext, n_com, sum_ov
+
+
+@njit(cache=True)
+def z_profiles(pos, vel, L, diam, nbins, vprof, phiprof):
+    """Mean peculiar x-velocity (by centre) and volume fraction (exact sphere-slab volumes) in
+    ``nbins`` slabs across z."""
+    n = pos.shape[0]
+    h = L / nbins
+    cnt = np.zeros(nbins)
+    for b in range(nbins):
+        vprof[b] = 0.0
+        phiprof[b] = 0.0
+    rad = 0.5 * diam
+    for i in range(n):
+        z = pos[i, 2]
+        b = int(z / h)
+        if b >= nbins:
+            b = nbins - 1
+        vprof[b] += vel[i, 0]
+        cnt[b] += 1.0
+        # volume of the sphere in each slab it cuts (periodic in z)
+        lo = int(math.floor((z - rad) / h))
+        hi = int(math.floor((z + rad) / h))
+        for bb in range(lo, hi + 1):
+            a = max(bb * h - z, -rad)
+            c = min((bb + 1) * h - z, rad)
+            if c > a:
+                vol = math.pi * (rad * rad * (c - a) - (c * c * c - a * a * a) / 3.0)
+                phiprof[bb % nbins] += vol
+    slab = h * L * L
+    for b in range(nbins):
+        if cnt[b] > 0:
+            vprof[b] /= cnt[b]
+        phiprof[b] /= slab
+
+
+@njit(cache=True)
+def elastic_energy(pos, nl_start, nl_j, hist, L, offset, prm):
+    """Stored elastic energy of the normal springs plus tangential springs.
+
+    Hookean: ``k_n delta^2 / 2``; Hertz: ``k_n sqrt(d/4) delta^(5/2) / (5/2)``;
+    tangential ``f k_t |u_t|^2 / 2``.  vdW / Rognon potentials are not included.
+    """
+    n = pos.shape[0]
+    d = prm[P_DIAM]
+    kn = prm[P_KN]
+    kt = prm[P_KT]
+    hertz = prm[P_HERTZ] > 0.5
+    e = 0.0
+    for i in range(n):
+        for k in range(nl_start[i], nl_start[i + 1]):
+            j = nl_j[k]
+            dx, dy, dz = min_image(
+                pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], pos[i, 2] - pos[j, 2], L, offset
+            )
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            delta = d - r
+            if delta > 0.0:
+                u2 = hist[k, 0] ** 2 + hist[k, 1] ** 2 + hist[k, 2] ** 2
+                if hertz:
+                    e += kn * math.sqrt(0.25 * d) * delta ** 2.5 / 2.5
+                    e += 0.5 * kt * math.sqrt(0.25 * delta * d) * u2
+                else:
+                    e += 0.5 * kn * delta * delta + 0.5 * kt * u2
+    return e
+
+
+@njit(cache=True)
+def random_sequential_packing(n, L, diam, seed, max_tries):
+    """Random non-overlapping (hard-sphere) positions by random sequential addition in a cubic
+    periodic box, using a cell grid; returns (positions, number placed)."""
+    np.random.seed(seed)
+    pos = np.zeros((n, 3))
+    ncell = max(1, int(L / diam))
+    cs = L / ncell
+    head = -np.ones(ncell * ncell * ncell, np.int64)
+    nxt = -np.ones(n, np.int64)
+    d2 = diam * diam
+    placed = 0
+    tries = 0
+    while placed < n and tries < max_tries:
+        tries += 1
+        x = np.random.random() * L
+        y = np.random.random() * L
+        z = np.random.random() * L
+        cx = min(int(x / cs), ncell - 1)
+        cy = min(int(y / cs), ncell - 1)
+        cz = min(int(z / cs), ncell - 1)
+        ok = True
+        for a in range(-1, 2):
+            if not ok:
+                break
+            for b in range(-1, 2):
+                if not ok:
+                    break
+                for c in range(-1, 2):
+                    cc = (((cz + a) % ncell) * ncell + ((cy + b) % ncell)) * ncell + ((cx + c) % ncell)
+                    j = head[cc]
+                    while j >= 0:
+                        dx = x - pos[j, 0]
+                        dy = y - pos[j, 1]
+                        dz = z - pos[j, 2]
+                        dx -= L * math.floor(dx / L + 0.5)
+                        dy -= L * math.floor(dy / L + 0.5)
+                        dz -= L * math.floor(dz / L + 0.5)
+                        if dx * dx + dy * dy + dz * dz < d2:
+                            ok = False
+                            break
+                        j = nxt[j]
+                    if not ok:
+                        break
+        if ok:
+            pos[placed, 0] = x
+            pos[placed, 1] = y
+            pos[placed, 2] = z
+            cc = (cz * ncell + cy) * ncell + cx
+            nxt[placed] = head[cc]
+            head[cc] = placed
+            placed += 1
+    return pos, placed

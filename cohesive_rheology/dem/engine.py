@@ -1,0 +1,535 @@
+"""The built-in DEM engine: preparation, time loop, sampling, checkpoints, early stop.
+
+The numba kernels (:mod:`cohesive_rheology.dem._kernels`) integrate many steps per call; this
+module owns everything around them: the random packing compressed to the target volume
+fraction, chunks of steps between samples, the tqdm progress bar, checkpoints (full state,
+contact history and accumulated samples) and resume, blow-up detection with errors that say
+what to change, and the stop on a target relative error.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _kernels as K
+from . import observables as obs
+from .result import ShearResult, block_average, code_version, result_from_samples
+from .scene import Scene
+
+__all__ = [
+    "DEMState",
+    "DEMBlowUpError",
+    "RunInterrupted",
+    "prepare",
+    "run_builtin",
+    "advance",
+    "kernel_params",
+    "DEFAULT_SKIN",
+]
+
+#: Verlet-list skin (units of d) added to the interaction range.
+DEFAULT_SKIN = 0.08
+#: Blow-up bound on the overlap (units of d).
+OVERLAP_LIMIT = 0.25
+#: Blow-up bound on a particle's peculiar speed (units of sqrt(k/rho_s d^2) ... i.e. d/t).
+SPEED_LIMIT_MIN = 2.0
+#: Largest volume fraction of the random sequential addition before compression.
+PHI_RSA = 0.30
+CHECKPOINT_FORMAT = 1
+
+
+class DEMBlowUpError(RuntimeError):
+    """The integration became unstable (overlap or speed beyond a sane bound)."""
+
+
+class RunInterrupted(RuntimeError):
+    """Raised by the test hook ``_interrupt_at_strain`` after writing a checkpoint."""
+
+
+def kernel_params(scene: Scene, *, preparation: bool = False) -> np.ndarray:
+    """Parameter vector of the kernels for ``scene`` (or for the frictionless, cohesionless,
+    strongly damped Hookean preparation dynamics)."""
+    inertia = scene.mass * scene.diameter**2 / 10.0  # solid sphere, 2/5 m R^2
+    if preparation:
+        prep = scene.replace(restitution=0.2)
+        return K.make_params(
+            scene.diameter, scene.k_n, scene.k_t, prep.gamma_n, scene.m_eff, 0.0, False,
+            K.COH_NONE, 0.0, scene.s_min, scene.s_max, 0.0, scene.mass, inertia, drag=0.5,
+        )
+    coh = {"none": K.COH_NONE, "vdw": K.COH_VDW, "rognon": K.COH_ROGNON}[scene.cohesion]
+    if scene.bond == 0.0:
+        coh = K.COH_NONE
+    return K.make_params(
+        scene.diameter, scene.k_n, scene.k_t, scene.gamma_n, scene.m_eff, scene.mu,
+        scene.contact == "hertz", coh, scene.hamaker, scene.s_min, scene.s_max, scene.n_a,
+        scene.mass, inertia, drag=0.0,
+    )
+
+
+@dataclass
+class DEMState:
+    """Complete dynamical state of a run (arrays of shape (N, 3) unless noted).
+
+    Attributes
+    ----------
+    scene : Scene
+    pos, vel, omega, force, torque : ndarray
+        Positions in [0, L)^3, peculiar velocities (lab velocity minus ``gdot (z - L/2) e_x``),
+        angular velocities, forces and torques.
+    disp : ndarray
+        Non-affine displacement since the last neighbour-list build.
+    nl_start : ndarray, shape (N + 1,)
+        CSR row starts of the half Verlet list.
+    nl_j : ndarray, shape (capacity,)
+        Partner indices.
+    hist : ndarray, shape (capacity, 3)
+        Tangential spring (contact history) of each listed pair.
+    sf : ndarray, shape (4,)
+        ``[time, LE offset, time of last build, max speed]``.
+    L, gdot, r_list, skin, ncell : float/int
+        Box edge, shear rate, list range, skin, cells per edge.
+    steps : int
+        Shear steps done.
+    rebuilds : int
+        Neighbour-list builds during shear.
+    """
+
+    scene: Scene
+    pos: np.ndarray
+    vel: np.ndarray
+    omega: np.ndarray
+    force: np.ndarray
+    torque: np.ndarray
+    disp: np.ndarray
+    nl_start: np.ndarray
+    nl_j: np.ndarray
+    hist: np.ndarray
+    sf: np.ndarray
+    L: float
+    gdot: float
+    r_list: float
+    skin: float
+    ncell: int
+    steps: int = 0
+    rebuilds: int = 0
+    strain0: float = 0.0
+    scratch: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+
+    @property
+    def diam(self) -> float:
+        return self.scene.diameter
+
+    @property
+    def volume(self) -> float:
+        return self.L**3
+
+    @property
+    def n(self) -> int:
+        return self.pos.shape[0]
+
+    @property
+    def strain(self) -> float:
+        """Shear strain since the start of shear, ``gdot t``."""
+        return self.gdot * self.sf[0]
+
+    @property
+    def n_pairs(self) -> int:
+        return int(self.nl_start[-1])
+
+    # --------------------------------------------------------------- list management
+    def _ensure_scratch(self) -> None:
+        cap = self.nl_j.shape[0]
+        s = self.scratch
+        nc3 = self.ncell**3
+        if s.get("nb_j") is None or s["nb_j"].shape[0] != cap:
+            s["nb_start"] = np.zeros(self.n + 1, np.int64)
+            s["nb_j"] = np.zeros(cap, np.int64)
+            s["nb_hist"] = np.zeros((cap, 3))
+        if s.get("head") is None or s["head"].shape[0] != nc3:
+            s["head"] = np.zeros(nc3, np.int64)
+            s["stamp"] = np.zeros(nc3, np.int64)
+        if s.get("nxt") is None or s["nxt"].shape[0] != self.n:
+            s["nxt"] = np.zeros(self.n, np.int64)
+
+    def grow(self, needed: int) -> None:
+        """Enlarge the pair arrays to hold at least ``needed`` pairs (history kept)."""
+        cap = max(int(needed * 1.3) + 64, self.nl_j.shape[0] * 2)
+        m = self.n_pairs
+        nj = np.zeros(cap, np.int64)
+        nh = np.zeros((cap, 3))
+        nj[:m] = self.nl_j[:m]
+        nh[:m] = self.hist[:m]
+        self.nl_j, self.hist = nj, nh
+        self._ensure_scratch()
+
+    def rebuild(self) -> None:
+        """Build the Verlet list now (history carried over)."""
+        self._ensure_scratch()
+        s = self.scratch
+        while True:
+            m = K.build_neighbor_list(
+                self.pos, self.L, self.sf[1], self.r_list, self.ncell, s["head"], s["nxt"],
+                s["stamp"], self.nl_start, self.nl_j, self.hist, s["nb_start"], s["nb_j"],
+                s["nb_hist"],
+            )
+            if m <= self.nl_j.shape[0]:
+                break
+            self.grow(m)
+        self.nl_start[:] = s["nb_start"]
+        self.nl_j[:m] = s["nb_j"][:m]
+        self.hist[:m] = s["nb_hist"][:m]
+        self.disp[:] = 0.0
+        self.sf[2] = self.sf[0]
+
+    # --------------------------------------------------------------- checkpoint
+    def arrays(self) -> dict[str, Any]:
+        m = self.n_pairs
+        return {
+            "pos": self.pos, "vel": self.vel, "omega": self.omega, "force": self.force,
+            "torque": self.torque, "disp": self.disp, "nl_start": self.nl_start,
+            "nl_j": self.nl_j[:m], "hist": self.hist[:m], "sf": self.sf,
+            "scalars": np.array([self.L, self.gdot, self.r_list, self.skin, self.ncell,
+                                 self.steps, self.rebuilds, self.strain0], dtype=float),
+            "capacity": np.array([self.nl_j.shape[0]]),
+        }
+
+    @classmethod
+    def from_arrays(cls, scene: Scene, a: Any) -> "DEMState":
+        sc = a["scalars"]
+        cap = int(a["capacity"][0])
+        m = a["nl_j"].shape[0]
+        nl_j = np.zeros(cap, np.int64)
+        hist = np.zeros((cap, 3))
+        nl_j[:m] = a["nl_j"]
+        hist[:m] = a["hist"]
+        return cls(
+            scene=scene, pos=np.array(a["pos"]), vel=np.array(a["vel"]),
+            omega=np.array(a["omega"]), force=np.array(a["force"]),
+            torque=np.array(a["torque"]), disp=np.array(a["disp"]),
+            nl_start=np.array(a["nl_start"], dtype=np.int64), nl_j=nl_j, hist=hist,
+            sf=np.array(a["sf"]), L=float(sc[0]), gdot=float(sc[1]), r_list=float(sc[2]),
+            skin=float(sc[3]), ncell=int(sc[4]), steps=int(sc[5]), rebuilds=int(sc[6]),
+            strain0=float(sc[7]),
+        )
+
+
+def _new_state(scene: Scene, pos: np.ndarray, L: float, gdot: float, skin: float,
+               r_cut: float) -> DEMState:
+    n = pos.shape[0]
+    r_list = r_cut + skin
+    ncell = max(1, int(L / r_list))
+    # capacity from the density of a dense packing (phi = 0.74 bound with 30 % margin)
+    dens = max(n / L**3, 0.66 / (math.pi / 6.0))
+    per = 0.5 * dens * 4.0 / 3.0 * math.pi * r_list**3
+    cap = int(n * (1.3 * per + 4)) + 64
+    st = DEMState(
+        scene=scene, pos=pos, vel=np.zeros((n, 3)), omega=np.zeros((n, 3)),
+        force=np.zeros((n, 3)), torque=np.zeros((n, 3)), disp=np.zeros((n, 3)),
+        nl_start=np.zeros(n + 1, np.int64), nl_j=np.zeros(cap, np.int64),
+        hist=np.zeros((cap, 3)), sf=np.zeros(4), L=L, gdot=gdot, r_list=r_list, skin=skin,
+        ncell=ncell,
+    )
+    st.rebuild()
+    return st
+
+
+def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.ndarray) -> float:
+    """Integrate ``n_steps`` steps, growing the pair arrays when needed; returns the largest
+    overlap seen.  Raises :class:`DEMBlowUpError` on instability."""
+    state._ensure_scratch()
+    s = state.scratch
+    done = 0
+    max_delta = 0.0
+    vel_limit = max(SPEED_LIMIT_MIN, 20.0 * state.gdot * state.L)
+    while done < n_steps:
+        status, k, nreb, needed, md = K.run_steps(
+            state.pos, state.vel, state.omega, state.force, state.torque, state.disp,
+            state.nl_start, state.nl_j, state.hist, s["nb_start"], s["nb_j"], s["nb_hist"],
+            s["head"], s["nxt"], s["stamp"], state.L, state.ncell, state.r_list, state.skin,
+            state.gdot, prm, dt, n_steps - done, state.sf, acc, OVERLAP_LIMIT, vel_limit,
+        )
+        done += k
+        state.rebuilds += nreb
+        max_delta = max(max_delta, md)
+        if status == K.OK:
+            break
+        if status == K.NEED_CAPACITY:
+            state.grow(needed)
+            s = state.scratch
+            continue
+        sc = state.scene
+        where = f"at strain {state.strain:.4g} (time {state.sf[0]:.4g}, step {state.steps + done})"
+        if status == K.OVERLAP_BLOWUP:
+            raise DEMBlowUpError(
+                f"overlap {md:.3g} d exceeded the bound {OVERLAP_LIMIT} d {where}: the contacts are "
+                f"too soft or the time step too large for this state point (dt_fraction="
+                f"{sc.dt_fraction:.3g} of t_c, gamma_hat={sc.gamma_hat:.3g}, phi={sc.phi}). Reduce "
+                "dt_fraction, the shear rate or the Bond number"
+                + (", or lower hertz_overlap_ref (stiffer Hertz time step)" if sc.contact == "hertz" else "")
+            )
+        raise DEMBlowUpError(
+            f"a particle speed exceeded {vel_limit:.3g} (d per unit time) {where}: the integration is "
+            f"unstable (energy runaway). Reduce dt_fraction (now {sc.dt_fraction:.3g}; t_c/50 = 0.02 "
+            "is safe for Hookean contact)"
+            + (" or hertz_overlap_ref" if sc.contact == "hertz" else "")
+        )
+    state.steps += done
+    return max_delta
+
+
+def prepare(scene: Scene, *, skin: float = DEFAULT_SKIN, quiet: bool = True) -> DEMState:
+    """Random packing at the target volume fraction, at rest in the sheared frame.
+
+    Random sequential addition of hard spheres at ``min(phi, 0.30)``, then isotropic
+    compression in steps of 1.5 % in phi with frictionless, cohesionless, damped dynamics until
+    overlaps relax (below 1 % of d while phi < 0.62), then relaxation at the target phi.  The
+    peculiar velocities are then set to zero, i.e. shear starts from the linear velocity profile.
+    Seeded by ``scene.seed``; the same scene gives the same packing.
+    """
+    n = scene.n_particles
+    L_target = scene.box_length
+    phi0 = min(scene.phi, PHI_RSA)
+    L0 = L_target * (scene.phi / phi0) ** (1.0 / 3.0)
+    pos, placed = K.random_sequential_packing(n, L0, scene.diameter, scene.seed, 200 * n + 10000)
+    if placed < n:  # pragma: no cover - phi0 = 0.30 is far below the RSA limit
+        raise RuntimeError(f"random sequential addition placed only {placed} of {n} spheres")
+    prm = kernel_params(scene, preparation=True)
+    dt = 0.04
+    phi = phi0
+    st = _new_state(scene, pos, L0, 0.0, skin, scene.diameter)
+    acc = np.zeros(K.N_ACC)
+    while True:
+        if phi < scene.phi:
+            phi_new = min(scene.phi, phi * 1.015)
+            fac = (phi / phi_new) ** (1.0 / 3.0)
+            phi = phi_new
+            L = L_target * (scene.phi / phi) ** (1.0 / 3.0)
+            if phi == scene.phi:
+                L = L_target
+            fac = L / st.L
+            st.pos *= fac
+            st.L = L
+            st.ncell = max(1, int(L / st.r_list))
+            K.wrap_positions(st.pos, st.L, 0.0)
+            st.rebuild()
+            K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, 0.0,
+                             0.0, prm, dt, False, st.force, st.torque, acc, False)
+            tol = 0.01 if phi < 0.62 else 0.5
+            for _ in range(10):
+                md = advance(st, prm, dt, 40, acc)
+                if md < tol:
+                    break
+        else:
+            advance(st, prm, dt, 400, acc)
+            break
+    # rest in the sheared frame, clean history, zero clock
+    st.vel[:] = 0.0
+    st.omega[:] = 0.0
+    st.hist[:] = 0.0
+    st.sf[:] = 0.0
+    st.steps = 0
+    st.rebuilds = 0
+    st.gdot = scene.shear_rate
+    st.r_list = scene.r_cut + skin
+    st.ncell = max(1, int(st.L / st.r_list))
+    st.scratch = {}
+    st.rebuild()
+    prm_run = kernel_params(scene)
+    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
+                     st.gdot, prm_run, scene.dt, False, st.force, st.torque, acc, False)
+    return st
+
+
+# ------------------------------------------------------------------------------ checkpoints
+def _save_checkpoint(path: Path, state: DEMState, rows: list[dict[str, Any]], meta: dict[str, Any]) -> None:
+    arrays = state.arrays()
+    ser: dict[str, Any] = {}
+    if rows:
+        for key in rows[0]:
+            ser["sample_" + key] = np.array([r[key] for r in rows])
+    meta = dict(meta)
+    meta["scene"] = state.scene.to_dict()
+    meta["format"] = CHECKPOINT_FORMAT
+    meta["code_version"] = code_version()
+    meta["rng"] = "no random numbers are drawn after the seeded preparation (seed in scene)"
+    tmp = path.with_name(path.name + ".tmp.npz")
+    np.savez(tmp, meta=np.array(json.dumps(meta)), **arrays, **ser)
+    os.replace(tmp, path)
+
+
+def _load_checkpoint(path: Path, scene: Scene) -> tuple[DEMState, list[dict[str, Any]], dict[str, Any]] | None:
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        if meta.get("format") != CHECKPOINT_FORMAT:
+            raise ValueError(f"checkpoint {path} has format {meta.get('format')}, expected {CHECKPOINT_FORMAT}")
+        if Scene.from_dict(meta["scene"]) != scene:
+            raise ValueError(
+                f"checkpoint {path} belongs to another scene ({meta['scene']}); delete it or pass resume=False"
+            )
+        state = DEMState.from_arrays(scene, z)
+        keys = [k for k in z.files if k.startswith("sample_")]
+        rows: list[dict[str, Any]] = []
+        if keys:
+            nrow = z[keys[0]].shape[0]
+            data = {k[7:]: z[k] for k in keys}
+            rows = [{k: (v[i] if v.ndim > 1 else float(v[i])) for k, v in data.items()} for i in range(nrow)]
+    return state, rows, meta
+
+
+# ------------------------------------------------------------------------------ run
+def _series(rows: list[dict[str, Any]]) -> dict[str, np.ndarray]:
+    if not rows:
+        return {}
+    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
+
+def run_builtin(
+    scene: Scene,
+    strain: float,
+    average_strain: float,
+    *,
+    target_rel_err: float | None = None,
+    max_strain: float | None = None,
+    progress: bool = True,
+    checkpoint: str | Path | None = None,
+    checkpoint_every: float = 300.0,
+    resume: bool = True,
+    skin: float = DEFAULT_SKIN,
+    sample_every: int | None = None,
+    n_samples_target: int = 2000,
+    _interrupt_at_strain: float | None = None,
+) -> ShearResult:
+    """Run ``scene`` with the built-in engine (see :func:`cohesive_rheology.dem.run`).
+
+    Extra parameters
+    ----------------
+    skin : float
+        Verlet-list skin in d (default :data:`DEFAULT_SKIN`).
+    sample_every : int, optional
+        Steps between samples (default: the run split into about ``n_samples_target`` samples,
+        between 10 and 2000 steps each).  Stresses are averaged over every step of the interval.
+    _interrupt_at_strain : float, optional
+        Test hook: write a checkpoint and raise :class:`RunInterrupted` once this strain is passed.
+    """
+    t_wall0 = time.perf_counter()
+    if not skin > 0:
+        raise ValueError(f"skin must be > 0, got {skin}")
+    if scene.box_length < 2.0 * (scene.r_cut + skin):
+        raise ValueError(f"box {scene.box_length:.3f} d too small for interaction range plus skin "
+                         f"{scene.r_cut + skin:.3f} d; use more particles or a smaller skin")
+    limit = strain if target_rel_err is None else (max_strain if max_strain is not None else 4.0 * strain)
+    transient = strain - average_strain
+    dt = scene.dt
+    steps_total = int(math.ceil(limit * scene.steps_per_strain))
+    if sample_every is None:
+        sample_every = int(min(2000, max(10, steps_total // n_samples_target)))
+    if sample_every < 1:
+        raise ValueError(f"sample_every must be >= 1, got {sample_every}")
+    nbins = obs.n_profile_bins(scene.box_length)
+    prm = kernel_params(scene)
+
+    ckpt = Path(checkpoint) if checkpoint is not None else None
+    state: DEMState | None = None
+    rows: list[dict[str, Any]] = []
+    prep_time = 0.0
+    wall_before = 0.0
+    if ckpt is not None and resume and ckpt.exists():
+        loaded = _load_checkpoint(ckpt, scene)
+        if loaded is not None:
+            state, rows, meta = loaded
+            prep_time = float(meta.get("prep_time", 0.0))
+            wall_before = float(meta.get("wall_time", 0.0))
+            sample_every = int(meta.get("sample_every", sample_every))
+    if state is None:
+        t0 = time.perf_counter()
+        state = prepare(scene, skin=skin)
+        prep_time = time.perf_counter() - t0
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=round(limit, 6), unit="strain", desc=f"DEM phi={scene.phi:g} "
+                   f"gamma_hat={scene.gamma_hat:.2g}", bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} "
+                   "[{elapsed}<{remaining}{postfix}]")
+        bar.update(round(state.strain, 6))
+    t_shear0 = time.perf_counter()
+    steps_at_start = state.steps
+    last_ckpt = time.perf_counter()
+    acc = np.zeros(K.N_ACC)
+    max_delta = 0.0
+    stop_reason = "strain"
+    try:
+        while state.strain < limit - 1e-12:
+            remaining = int(math.ceil((limit - state.strain) * scene.steps_per_strain - 1e-9))
+            nstep = max(1, min(sample_every, remaining))
+            acc[:] = 0.0
+            s_before = state.strain
+            max_delta = max(max_delta, advance(state, prm, dt, nstep, acc))
+            rows.append(obs.sample(state, acc, nbins))
+            if bar is not None:
+                bar.update(state.strain - s_before)
+                if len(rows) % 20 == 0:
+                    st = rows[-1]["stress"]
+                    p = np.trace(st) / 3.0
+                    bar.set_postfix_str(f"p={p:.3g} eta={-st[0, 2] / p if p else float('nan'):.3f}")
+            now = time.perf_counter()
+            if ckpt is not None and now - last_ckpt >= checkpoint_every:
+                _save_checkpoint(ckpt, state, rows, _meta(prep_time, wall_before + now - t_wall0,
+                                                          sample_every))
+                last_ckpt = now
+            if _interrupt_at_strain is not None and state.strain >= _interrupt_at_strain:
+                if ckpt is None:
+                    raise ValueError("_interrupt_at_strain needs a checkpoint path")
+                _save_checkpoint(ckpt, state, rows, _meta(prep_time, wall_before + now - t_wall0,
+                                                          sample_every))
+                raise RunInterrupted(f"interrupted at strain {state.strain:.4g}")
+            if target_rel_err is not None and state.strain >= strain - 1e-12 and len(rows) % 10 == 0:
+                ser = _series(rows)
+                sel = ser["strain"] >= transient
+                pt = np.trace(ser["stress"][sel], axis1=1, axis2=2) / 3.0
+                bp = block_average(pt)
+                bt = block_average(-ser["stress"][sel, 0, 2])
+                if bp.rel_err < target_rel_err and bt.rel_err < target_rel_err:
+                    stop_reason = "target_rel_err"
+                    break
+    finally:
+        if bar is not None:
+            bar.close()
+    shear_wall = time.perf_counter() - t_shear0
+    wall = wall_before + time.perf_counter() - t_wall0
+    if ckpt is not None:
+        _save_checkpoint(ckpt, state, rows, _meta(prep_time, wall, sample_every))
+    avg = state.strain - transient
+    extra = {
+        "prep_time": prep_time,
+        "rebuilds": state.rebuilds,
+        "n_pairs": state.n_pairs,
+        "skin": state.skin,
+        "sample_every": sample_every,
+        "dt": dt,
+        "max_overlap": max_delta,
+        "stop_reason": stop_reason,
+        "target_rel_err": target_rel_err,
+        "shear_wall_time": shear_wall,
+    }
+    steps_this = state.steps - steps_at_start
+    res = result_from_samples(
+        scene, _series(rows), average_strain=avg, steps=state.steps, wall_time=wall,
+        shear_wall_time=shear_wall if steps_this > 0 else None, engine="builtin", extra=extra,
+    )
+    if steps_this > 0:
+        res.particle_steps_per_s = scene.n_particles * steps_this / shear_wall
+    return res
+
+
+def _meta(prep_time: float, wall: float, sample_every: int) -> dict[str, Any]:
+    return {"prep_time": prep_time, "wall_time": wall, "sample_every": sample_every}
