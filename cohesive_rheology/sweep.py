@@ -1,0 +1,531 @@
+r"""Sweeps: many DEM scenes, run in parallel, resumable, with provenance, into ``data/dem/*.csv``.
+
+A sweep is a list of :class:`SweepPoint` (a :class:`~cohesive_rheology.dem.Scene` plus its run
+settings).  Build it in Python (:func:`grid`, :class:`Sweep`) or from a TOML file
+(:func:`load_sweep`)::
+
+    name = "inertial-mu0.1"
+    output = "data/dem/inertial-mu0.1.csv"     # relative to the TOML file's folder's cwd
+    engine = "builtin"                         # or "lammps"
+
+    [run]                                      # defaults of every point
+    strain = 4.0
+    average_strain = 2.0
+    target_rel_err = 0.03                      # run on until p and tau are this precise ...
+    max_strain = 20.0                          # ... but no further than this
+
+    [scene]                                    # Scene defaults of every point
+    mu = 0.1
+    n_particles = 500
+
+    [[grid]]                                   # a cartesian product: lists are axes
+    phi = [0.55, 0.57, 0.59]
+    gamma_hat = [1e-3, 3e-3, 1e-2]
+
+    [[points]]                                 # single points; may override run settings
+    phi = 0.614
+    gamma_hat = 1e-3
+    cohesion = "vdw"
+    bond = 1e-3
+    strain = 8.0
+
+:func:`run_sweep` runs the points that the output CSV does not yet hold, on local cores
+(``concurrent.futures.ProcessPoolExecutor``) or on a Dask cluster (``scheduler="tcp://..."``,
+needs the ``dask`` extra).  Only the parent process writes the CSV: after each scene it rewrites
+the whole file atomically (temporary file + ``os.replace``), so a kill at any moment leaves a
+valid CSV.  A rerun skips every scene whose key is in the CSV (``retry_failed=True`` reruns the
+failed ones); a scene that was interrupted resumes from its checkpoint
+(``<output stem>.checkpoints/<key>.npz``; the built-in engine writes it every
+``checkpoint_every`` seconds).  On a Dask cluster the checkpoint folder must be on a file system
+all workers share.
+
+Each row is :meth:`ShearResult.to_row` plus the provenance columns :data:`PROVENANCE_COLUMNS`:
+``key``, ``sweep``, ``status`` (``ok`` or ``failed``), ``failure`` (the reason), ``engine``,
+``code_version``, ``seed``, ``n_particles``, ``strain_target``, ``average_strain_target``,
+``target_rel_err``, ``max_strain``, ``wall_time``, ``cpu_time`` (CPU seconds of the attempt that
+finished), ``resumed``, ``host``, ``started``, ``finished``.  A scene fails when the engine
+raises, when the stresses are not finite or an overlap exceeds :data:`BLOWUP_OVERLAP` (a
+blow-up), or when the Appendix A check finds inhomogeneous shear.  Failed rows carry their reason
+and are dropped by :func:`cohesive_rheology.calibration.good_points`, so they never enter a fit.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import datetime as _dt
+import hashlib
+import itertools
+import json
+import math
+import os
+import socket
+import time
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Sequence
+
+from .dem import ENGINES, Scene
+
+__all__ = [
+    "SweepPoint",
+    "Sweep",
+    "grid",
+    "load_sweep",
+    "run_sweep",
+    "read_results",
+    "classify",
+    "default_runner",
+    "PROVENANCE_COLUMNS",
+    "BLOWUP_OVERLAP",
+    "RUN_KEYS",
+]
+
+#: A run whose largest overlap exceeds this fraction of d is recorded as a blow-up.
+BLOWUP_OVERLAP = 0.1
+
+#: Run settings a point may carry (the rest of its keys are Scene fields).
+RUN_KEYS = ("strain", "average_strain", "target_rel_err", "max_strain", "engine")
+
+PROVENANCE_COLUMNS = (
+    "key", "sweep", "status", "failure", "engine", "code_version", "seed", "n_particles",
+    "strain_target", "average_strain_target", "target_rel_err", "max_strain", "wall_time",
+    "cpu_time", "resumed", "host", "started", "finished",
+)
+
+_SCENE_FIELDS = {f.name for f in dataclasses.fields(Scene)}
+
+
+@dataclass(frozen=True)
+class SweepPoint:
+    """One scene of a sweep with its run settings.
+
+    Parameters
+    ----------
+    scene : Scene
+        State point and model.
+    strain, average_strain : float
+        As in :func:`cohesive_rheology.dem.run`: total strain and the averaging window at the end.
+    target_rel_err : float, optional
+        Stop once p and tau have this relative standard error (after ``strain``).
+    max_strain : float, optional
+        Upper bound with ``target_rel_err``.
+    engine : {"builtin", "lammps"}
+        DEM engine.
+    """
+
+    scene: Scene
+    strain: float = 4.0
+    average_strain: float = 2.0
+    target_rel_err: float | None = None
+    max_strain: float | None = None
+    engine: str = "builtin"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.scene, Scene):
+            raise ValueError(f"scene must be a Scene, got {type(self.scene).__name__}")
+        if self.engine not in ENGINES:
+            raise ValueError(f"engine must be one of {ENGINES}, got {self.engine!r}")
+        if not (self.strain > 0 and 0 < self.average_strain <= self.strain):
+            raise ValueError(f"need strain > 0 and 0 < average_strain <= strain, got strain="
+                             f"{self.strain}, average_strain={self.average_strain}")
+        if self.target_rel_err is not None and not self.target_rel_err > 0:
+            raise ValueError(f"target_rel_err must be > 0 or None, got {self.target_rel_err}")
+        if self.max_strain is not None and self.max_strain < self.strain:
+            raise ValueError(f"max_strain ({self.max_strain}) must be >= strain ({self.strain})")
+
+    @property
+    def key(self) -> str:
+        """Stable identifier: a hash of the scene, the engine and the run settings."""
+        d = {"scene": self.scene.to_dict(), "engine": self.engine, "strain": self.strain,
+             "average_strain": self.average_strain, "target_rel_err": self.target_rel_err,
+             "max_strain": self.max_strain}
+        return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
+
+    def label(self) -> str:
+        s = self.scene
+        return (f"phi={s.phi:g} gamma_hat={s.gamma_hat:.3g} Bo*={s.bond:.3g} mu={s.mu:g} "
+                f"N={s.n_particles} seed={s.seed}")
+
+
+def _point_from_mapping(d: Mapping[str, Any], defaults_run: Mapping[str, Any],
+                        defaults_scene: Mapping[str, Any], engine: str) -> SweepPoint:
+    unknown = set(d) - _SCENE_FIELDS - set(RUN_KEYS)
+    if unknown:
+        raise ValueError(f"unknown sweep keys {sorted(unknown)}; Scene fields are "
+                         f"{sorted(_SCENE_FIELDS)}, run settings {RUN_KEYS}")
+    scene_kw = dict(defaults_scene)
+    scene_kw.update({k: v for k, v in d.items() if k in _SCENE_FIELDS})
+    if scene_kw.get("bond", 0) and scene_kw.get("cohesion", "none") == "none":
+        scene_kw["cohesion"] = "vdw"
+    run_kw = dict(defaults_run)
+    run_kw.update({k: v for k, v in d.items() if k in RUN_KEYS})
+    run_kw.setdefault("engine", engine)
+    return SweepPoint(scene=Scene(**scene_kw), **run_kw)
+
+
+def grid(axes: Mapping[str, Any] | None = None, *, run: Mapping[str, Any] | None = None,
+         engine: str = "builtin", **fixed: Any) -> list[SweepPoint]:
+    """Cartesian product of scene (and run) settings.
+
+    Parameters
+    ----------
+    axes : mapping, optional
+        Name -> list of values (Scene fields or run settings); scalars are held fixed.
+    run : mapping, optional
+        Default run settings (strain, average_strain, target_rel_err, max_strain).
+    engine : str
+        DEM engine.
+    **fixed
+        Further fixed Scene fields or run settings.
+
+    Examples
+    --------
+    >>> pts = grid({"phi": [0.55, 0.58], "gamma_hat": [1e-3, 1e-2]}, mu=0.1, n_particles=500)
+    >>> len(pts)
+    4
+    """
+    axes = dict(axes or {})
+    axes.update(fixed)
+    names = list(axes)
+    values = [v if isinstance(v, (list, tuple)) else [v] for v in axes.values()]
+    return [_point_from_mapping(dict(zip(names, combo)), run or {}, {}, engine)
+            for combo in itertools.product(*values)]
+
+
+@dataclass
+class Sweep:
+    """A named list of points and the CSV they go to.
+
+    Attributes
+    ----------
+    name : str
+        Recorded in every row.
+    points : list of SweepPoint
+    output : Path
+        CSV file (``data/dem/<name>.csv``).
+    checkpoint_dir : Path, optional
+        Folder of per-scene checkpoints (default ``<output without .csv>.checkpoints``); it
+        receives a ``.gitignore`` of ``*`` so checkpoints are never committed.
+    """
+
+    name: str
+    points: list[SweepPoint]
+    output: Path
+    checkpoint_dir: Path | None = None
+
+    def __post_init__(self) -> None:
+        self.output = Path(self.output)
+        if self.checkpoint_dir is None:
+            self.checkpoint_dir = self.output.with_suffix(".checkpoints")
+        self.checkpoint_dir = Path(self.checkpoint_dir)
+        keys = [p.key for p in self.points]
+        if len(set(keys)) != len(keys):
+            dup = next(k for k in keys if keys.count(k) > 1)
+            raise ValueError(f"sweep {self.name!r} lists the same scene twice (key {dup}); give "
+                             "repeated runs different seeds")
+
+    def checkpoint(self, point: SweepPoint) -> Path:
+        return self.checkpoint_dir / f"{point.key}.npz"
+
+
+def load_sweep(path: str | Path, *, output: str | Path | None = None) -> Sweep:
+    """Read a sweep from a TOML file (format in the module docstring).
+
+    ``output`` overrides the file's ``output``; a relative output is taken relative to the
+    current directory (the repository root, where ``data/dem/`` lives).
+    """
+    path = Path(path)
+    with path.open("rb") as fh:
+        cfg = tomllib.load(fh)
+    known = {"name", "output", "engine", "run", "scene", "grid", "points", "checkpoint_dir",
+             "description"}
+    unknown = set(cfg) - known
+    if unknown:
+        raise ValueError(f"{path}: unknown top-level keys {sorted(unknown)}; valid: "
+                         f"{sorted(known)}")
+    name = cfg.get("name", path.stem)
+    engine = cfg.get("engine", "builtin")
+    run_defaults = cfg.get("run", {})
+    bad = set(run_defaults) - set(RUN_KEYS)
+    if bad:
+        raise ValueError(f"{path}: [run] has unknown keys {sorted(bad)}; valid: {RUN_KEYS}")
+    scene_defaults = cfg.get("scene", {})
+    grids = cfg.get("grid", [])
+    if isinstance(grids, dict):
+        grids = [grids]
+    points: list[SweepPoint] = []
+    for g in grids:
+        names = list(g)
+        vals = [v if isinstance(v, list) else [v] for v in g.values()]
+        for combo in itertools.product(*vals):
+            points.append(_point_from_mapping(dict(zip(names, combo)), run_defaults,
+                                              scene_defaults, engine))
+    for d in cfg.get("points", []):
+        points.append(_point_from_mapping(d, run_defaults, scene_defaults, engine))
+    if not points:
+        raise ValueError(f"{path}: the sweep has no points (give [[grid]] or [[points]])")
+    out = Path(output or cfg.get("output", f"data/dem/{name}.csv"))
+    return Sweep(name=name, points=points, output=out,
+                 checkpoint_dir=cfg.get("checkpoint_dir"))
+
+
+# ---------------------------------------------------------------------------------------------
+# one scene
+# ---------------------------------------------------------------------------------------------
+
+def default_runner(point: SweepPoint, checkpoint: Path | None, **kw: Any):
+    """Run one point with :func:`cohesive_rheology.dem.run` (quiet, checkpointed)."""
+    from .dem import run
+
+    opts: dict[str, Any] = dict(progress=False, **kw)
+    if point.engine == "builtin" and checkpoint is not None:
+        opts.update(checkpoint=checkpoint, resume=True)
+    return run(point.scene, strain=point.strain, average_strain=point.average_strain,
+               engine=point.engine, target_rel_err=point.target_rel_err,
+               max_strain=point.max_strain, **opts)
+
+
+def classify(row: Mapping[str, Any]) -> tuple[str, str]:
+    """``("ok", "")`` or ``("failed", reason)`` for a result row (blow-up, inhomogeneous)."""
+    p = row.get("pressure")
+    tau = row.get("shear_stress")
+    for name, v in (("pressure", p), ("shear_stress", tau)):
+        if v is None or not isinstance(v, (int, float)) or not math.isfinite(v):
+            return "failed", f"blow-up: {name} is {v!r}"
+    ov = row.get("extra_max_overlap")
+    if isinstance(ov, (int, float)) and math.isfinite(ov) and ov > BLOWUP_OVERLAP:
+        return "failed", f"blow-up: largest overlap {ov:.3g} d > {BLOWUP_OVERLAP} d"
+    h = row.get("homogeneous")
+    if h is False or (isinstance(h, str) and h.lower() == "false"):
+        return "failed", ("inhomogeneous shear (Appendix A): velocity-profile rms "
+                          f"{row.get('homogeneity_velocity', float('nan')):.3g}, phi-profile rms "
+                          f"{row.get('homogeneity_phi', float('nan')):.3g}")
+    return "ok", ""
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+
+
+def _execute(point: SweepPoint, checkpoint: str | None, runner: Callable, sweep_name: str,
+             runner_kw: Mapping[str, Any]) -> dict[str, Any]:
+    """Run one point in a worker and return its CSV row (never raises for engine errors)."""
+    from .dem.result import code_version
+
+    started = _now()
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    ckpt = Path(checkpoint) if checkpoint else None
+    resumed = bool(ckpt is not None and ckpt.exists())
+    row: dict[str, Any] = dict(point.scene.to_dict())
+    try:
+        res = runner(point, ckpt, **runner_kw)
+        out = res.to_row() if hasattr(res, "to_row") else dict(res)
+        row.update(out)
+        status, failure = classify(row)
+    except (Exception, FloatingPointError) as exc:  # noqa: BLE001 - recorded, not hidden
+        status, failure = "failed", f"error: {type(exc).__name__}: {exc}"[:500]
+    wall = time.perf_counter() - t0
+    row.update({
+        "key": point.key, "sweep": sweep_name, "status": status, "failure": failure,
+        "engine": row.get("engine") or point.engine,
+        "code_version": row.get("code_version") or code_version(),
+        "seed": point.scene.seed, "n_particles": point.scene.n_particles,
+        "strain_target": point.strain, "average_strain_target": point.average_strain,
+        "target_rel_err": point.target_rel_err, "max_strain": point.max_strain,
+        "wall_time": row["wall_time"] if isinstance(row.get("wall_time"), (int, float))
+        else wall,
+        "attempt_wall_time": wall,
+        "cpu_time": time.process_time() - c0, "resumed": resumed, "host": socket.gethostname(),
+        "started": started, "finished": _now(),
+    })
+    if status == "ok" and ckpt is not None and ckpt.exists() and not runner_kw.get(
+            "keep_checkpoint", False):
+        ckpt.unlink()
+    return row
+
+
+# ---------------------------------------------------------------------------------------------
+# the CSV
+# ---------------------------------------------------------------------------------------------
+
+def read_results(path: str | Path):
+    """The rows of a sweep CSV as a pandas DataFrame (empty if the file does not exist)."""
+    import pandas as pd
+
+    path = Path(path)
+    if not path.exists() or path.stat().st_size == 0:
+        return pd.DataFrame(columns=list(PROVENANCE_COLUMNS))
+    return pd.read_csv(path)
+
+
+def _write_rows(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
+    """Rewrite the CSV atomically with the union of the columns (provenance first)."""
+    import pandas as pd
+
+    df = pd.DataFrame(list(rows))
+    first = [c for c in PROVENANCE_COLUMNS if c in df]
+    scene_cols = [c for c in (f.name for f in dataclasses.fields(Scene)) if c in df
+                  and c not in first]
+    rest = [c for c in df.columns if c not in first and c not in scene_cols]
+    df = df[first + scene_cols + rest]
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    df.to_csv(tmp, index=False)
+    os.replace(tmp, path)
+
+
+# ---------------------------------------------------------------------------------------------
+# the sweep
+# ---------------------------------------------------------------------------------------------
+
+@dataclass
+class SweepReport:
+    """What :func:`run_sweep` did."""
+
+    output: Path
+    total: int
+    skipped: int
+    ran: int
+    ok: int
+    failed: int
+    wall_time: float
+    cpu_time: float
+    failures: dict[str, str] = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        return (f"sweep -> {self.output}: {self.total} scenes, {self.skipped} already done, "
+                f"{self.ran} run ({self.ok} ok, {self.failed} failed) in {self.wall_time:.1f} s "
+                f"wall, {self.cpu_time:.1f} s CPU")
+
+
+def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None = None,
+              runner: Callable | None = None, runner_kw: Mapping[str, Any] | None = None,
+              retry_failed: bool = False, progress: bool = True,
+              order: str = "cheap-first") -> SweepReport:
+    """Run the points of ``sweep`` that its CSV does not hold yet.
+
+    Parameters
+    ----------
+    sweep : Sweep
+    workers : int, optional
+        Local worker processes (default: ``os.cpu_count()``); ``0`` runs serially in this
+        process (debugging, tests).
+    scheduler : str, optional
+        Address of a ``dask.distributed`` scheduler (``"tcp://host:8786"``); the points are
+        submitted to that cluster instead of local processes.
+    runner : callable, optional
+        ``runner(point, checkpoint_path, **runner_kw) -> ShearResult | dict`` (default
+        :func:`default_runner`); must be picklable (a module-level function) for workers.
+    runner_kw : mapping, optional
+        Extra keyword arguments of the runner (e.g. ``checkpoint_every``).
+    retry_failed : bool
+        Rerun scenes recorded as failed (default: they count as finished).
+    progress : bool
+        tqdm bar with done / running / failed and the time left.
+    order : {"cheap-first", "as-given"}
+        Submission order; cheap-first sorts by the estimated steps (strain / gamma_hat * N),
+        so the fast scenes fill the CSV early.
+
+    Returns
+    -------
+    SweepReport
+    """
+    if workers is not None and workers < 0:
+        raise ValueError(f"workers must be >= 0 or None, got {workers}")
+    if order not in ("cheap-first", "as-given"):
+        raise ValueError(f"order must be 'cheap-first' or 'as-given', got {order!r}")
+    runner = runner or default_runner
+    runner_kw = dict(runner_kw or {})
+    t0 = time.perf_counter()
+    existing = read_results(sweep.output)
+    rows: list[dict[str, Any]] = existing.to_dict("records") if len(existing) else []
+    done: dict[str, str] = {}
+    for r in rows:
+        done[str(r.get("key"))] = str(r.get("status"))
+    todo = []
+    for p in sweep.points:
+        st = done.get(p.key)
+        if st is None or (retry_failed and st != "ok"):
+            todo.append(p)
+    if retry_failed:
+        retry_keys = {p.key for p in todo}
+        rows = [r for r in rows if str(r.get("key")) not in retry_keys]
+    if order == "cheap-first":
+        todo.sort(key=lambda p: (p.max_strain or p.strain) / p.scene.gamma_hat
+                  * p.scene.n_particles)
+    skipped = len(sweep.points) - len(todo)
+    assert sweep.checkpoint_dir is not None
+    if todo:
+        sweep.checkpoint_dir.mkdir(parents=True, exist_ok=True)
+        gi = sweep.checkpoint_dir / ".gitignore"
+        if not gi.exists():
+            gi.write_text("*\n")
+    report = SweepReport(output=sweep.output, total=len(sweep.points), skipped=skipped, ran=0,
+                         ok=0, failed=0, wall_time=0.0, cpu_time=0.0)
+    bar = None
+    if progress and todo:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=len(todo), desc=f"sweep {sweep.name}", unit="scene")
+
+    def record(row: dict[str, Any], running: int) -> None:
+        rows.append(row)
+        _write_rows(sweep.output, rows)
+        report.ran += 1
+        report.cpu_time += float(row.get("cpu_time") or 0.0)
+        if row["status"] == "ok":
+            report.ok += 1
+        else:
+            report.failed += 1
+            report.failures[row["key"]] = row["failure"]
+        if bar is not None:
+            bar.set_postfix_str(f"done={report.ran} running={running} failed={report.failed}")
+            bar.update(1)
+
+    try:
+        args = [(p, str(sweep.checkpoint(p)), runner, sweep.name, runner_kw) for p in todo]
+        if not todo:
+            pass
+        elif scheduler is not None:
+            from dask.distributed import Client, as_completed as dask_completed
+
+            with Client(scheduler) as client:
+                futs = [client.submit(_execute, *a, pure=False) for a in args]
+                pending = len(futs)
+                for fut in dask_completed(futs):
+                    pending -= 1
+                    record(fut.result(), pending)
+        elif workers == 0:
+            for i, a in enumerate(args):
+                record(_execute(*a), len(args) - i - 1)
+        else:
+            nw = workers or os.cpu_count() or 1
+            with cf.ProcessPoolExecutor(max_workers=min(nw, len(args))) as ex:
+                futs = {ex.submit(_execute, *a) for a in args}
+                while futs:
+                    finished, futs = cf.wait(futs, return_when=cf.FIRST_COMPLETED)
+                    running = sum(f.running() for f in futs)
+                    for f in finished:
+                        record(f.result(), running)
+    finally:
+        if bar is not None:
+            bar.close()
+        report.wall_time = time.perf_counter() - t0
+    return report
+
+
+def campaign_cost(df) -> dict[str, float]:
+    """CPU seconds, particle-steps and their rate summed over the rows of a sweep CSV."""
+    import numpy as np
+
+    cpu = float(np.nansum(df["cpu_time"].to_numpy(float))) if "cpu_time" in df else math.nan
+    wall = float(np.nansum(df["wall_time"].to_numpy(float))) if "wall_time" in df else math.nan
+    if "steps" in df:
+        ps = float(np.nansum(df["steps"].to_numpy(float) * df["n_particles"].to_numpy(float)))
+    else:
+        ps = math.nan
+    return {"cpu_time": cpu, "wall_time": wall, "particle_steps": ps,
+            "particle_steps_per_cpu_s": ps / cpu if cpu else math.nan, "rows": len(df)}

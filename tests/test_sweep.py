@@ -1,0 +1,196 @@
+"""Tests of cohesive_rheology.sweep: TOML sweeps, resume after a kill, failure recording.
+
+The DEM is replaced by the fast closure-based runner of cohesive_rheology._sweep_fake, so these
+tests take seconds; the kill test really kills a sweep process with SIGKILL mid-scene.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from cohesive_rheology import sweep as sw
+from cohesive_rheology._sweep_fake import model_runner
+from cohesive_rheology.dem import Scene
+
+TOML = """
+name = "test"
+output = "{out}"
+[run]
+strain = 2.0
+average_strain = 1.0
+[scene]
+mu = 0.1
+n_particles = 500
+[[grid]]
+phi = 0.58
+gamma_hat = 1e-3
+seed = [0, 1, 2, 3, 4]
+"""
+
+
+def write_toml(tmp_path: Path) -> Path:
+    out = tmp_path / "dem" / "test.csv"
+    path = tmp_path / "sweep.toml"
+    path.write_text(TOML.format(out=out))
+    return path
+
+
+def n_calls(calls_dir: Path, key: str) -> int:
+    return len(list(calls_dir.glob(f"{key}.*"))) if calls_dir.exists() else 0
+
+
+def test_toml_grid_and_points(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text(textwrap.dedent("""
+        name = "g"
+        [run]
+        strain = 3.0
+        average_strain = 1.5
+        target_rel_err = 0.05
+        max_strain = 9.0
+        [scene]
+        n_particles = 600
+        [[grid]]
+        phi = [0.55, 0.58]
+        gamma_hat = [1e-3, 1e-2]
+        [[points]]
+        phi = 0.614
+        gamma_hat = 1e-3
+        bond = 1e-3
+        strain = 6.0
+        average_strain = 3.0
+        """))
+    s = sw.load_sweep(path)
+    assert len(s.points) == 5
+    assert s.output == Path("data/dem/g.csv")
+    last = s.points[-1]
+    assert last.scene.cohesion == "vdw" and last.scene.bond == 1e-3     # bond implies vdW
+    assert last.strain == 6.0 and last.max_strain == 9.0 and last.target_rel_err == 0.05
+    assert all(p.scene.n_particles == 600 for p in s.points)
+    assert len({p.key for p in s.points}) == 5
+    # same as the Python grid
+    g = sw.grid({"phi": [0.55, 0.58], "gamma_hat": [1e-3, 1e-2]}, n_particles=600,
+                run={"strain": 3.0, "average_strain": 1.5, "target_rel_err": 0.05,
+                     "max_strain": 9.0})
+    assert [p.key for p in g] == [p.key for p in s.points[:4]]
+
+
+def test_bad_sweep_files(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text('[[grid]]\nphi = [0.5]\ngamma_hat = 1e-3\nfrobnicate = 1\n')
+    with pytest.raises(ValueError, match="frobnicate"):
+        sw.load_sweep(path)
+    path.write_text('[run]\nstrain = 1.0\n')
+    with pytest.raises(ValueError, match="no points"):
+        sw.load_sweep(path)
+    path.write_text('[[points]]\nphi = 0.5\ngamma_hat = 1e-3\n[[points]]\nphi = 0.5\n'
+                    'gamma_hat = 1e-3\n')
+    with pytest.raises(ValueError, match="twice"):
+        sw.load_sweep(path)
+
+
+def test_sweep_survives_kill_and_restart(tmp_path):
+    """SIGKILL during scene seed=2; the rerun skips seeds 0, 1 and resumes seed 2."""
+    toml = write_toml(tmp_path)
+    calls = tmp_path / "calls"
+    kw = {"calls_dir": str(calls), "hang_seed": 2}
+    script = textwrap.dedent(f"""
+        from cohesive_rheology import sweep as sw
+        from cohesive_rheology._sweep_fake import model_runner
+        s = sw.load_sweep({str(toml)!r})
+        sw.run_sweep(s, workers=0, runner=model_runner, runner_kw={kw!r}, progress=False,
+                     order="as-given")
+        """)
+    s = sw.load_sweep(toml)
+    ckpt2 = s.checkpoint(s.points[2])
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    try:
+        t0 = time.monotonic()
+        while not ckpt2.exists():
+            assert proc.poll() is None, "sweep process ended before reaching scene 2"
+            assert time.monotonic() - t0 < 120, "sweep never reached scene 2"
+            time.sleep(0.05)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    df = sw.read_results(s.output)
+    assert sorted(df["seed"]) == [0, 1]            # finished scenes were written as they ended
+    assert set(df["status"]) == {"ok"}
+    rep = sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw, progress=False)
+    assert (rep.skipped, rep.ran, rep.failed) == (2, 3, 0)
+    df = sw.read_results(s.output)
+    assert sorted(df["seed"]) == [0, 1, 2, 3, 4] and df["key"].is_unique
+    row2 = df[df["seed"] == 2].iloc[0]
+    assert bool(row2["resumed"]) and bool(row2["extra_resumed_from_checkpoint"])
+    assert not ckpt2.exists()                       # removed once the scene finished
+    for p in s.points[:2]:
+        assert n_calls(calls, p.key) == 1            # never rerun
+    assert n_calls(calls, s.points[2].key) == 2      # killed once, resumed once
+    # a third run has nothing to do
+    rep = sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw, progress=False)
+    assert rep.ran == 0 and rep.skipped == 5
+    # provenance columns present
+    for c in sw.PROVENANCE_COLUMNS:
+        assert c in df.columns, c
+
+
+def test_failures_are_recorded_and_excluded_from_fits(tmp_path):
+    pytest.importorskip("lmfit")
+    from cohesive_rheology.calibration import good_points
+
+    s = sw.load_sweep(write_toml(tmp_path))
+    kw = {"fail_seed": 1, "inhomogeneous_seed": 3}
+    rep = sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw, progress=False)
+    assert (rep.ok, rep.failed) == (3, 2)
+    df = sw.read_results(s.output)
+    f1 = df[df.seed == 1].iloc[0]
+    f3 = df[df.seed == 3].iloc[0]
+    assert f1["status"] == "failed" and "FloatingPointError" in f1["failure"]
+    assert f3["status"] == "failed" and f3["failure"].startswith("inhomogeneous")
+    assert set(good_points(df)["seed"]) == {0, 2, 4}
+    # failed scenes are finished: a rerun skips them unless asked to retry
+    assert sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw,
+                        progress=False).ran == 0
+    rep = sw.run_sweep(s, workers=0, runner=model_runner, retry_failed=True, progress=False)
+    assert (rep.ran, rep.ok) == (2, 2)
+    df = sw.read_results(s.output)
+    assert len(df) == 5 and set(df["status"]) == {"ok"}
+
+
+def test_classify_blow_up():
+    assert sw.classify({"pressure": float("nan"), "shear_stress": 1.0})[0] == "failed"
+    st, why = sw.classify({"pressure": 1.0, "shear_stress": 0.3, "extra_max_overlap": 0.3})
+    assert st == "failed" and "overlap" in why
+    assert sw.classify({"pressure": 1.0, "shear_stress": 0.3, "homogeneous": True}) == ("ok", "")
+
+
+def test_process_pool(tmp_path):
+    """Local parallel execution gives the same rows as the serial run."""
+    s = sw.load_sweep(write_toml(tmp_path))
+    rep = sw.run_sweep(s, workers=2, runner=model_runner, progress=False)
+    assert rep.ok == 5
+    df = sw.read_results(s.output)
+    assert df["key"].is_unique and len(df) == 5
+    assert (df["pressure"] > 0).all()
+
+
+def test_real_engine_tiny_scene(tmp_path):
+    """One short built-in DEM scene through the sweep (default runner)."""
+    pytest.importorskip("numba")
+    pts = [sw.SweepPoint(Scene(phi=0.58, gamma_hat=1e-2, n_particles=200, seed=0), strain=0.3,
+                         average_strain=0.2)]
+    s = sw.Sweep("tiny", pts, tmp_path / "tiny.csv")
+    rep = sw.run_sweep(s, workers=0, progress=False)
+    df = sw.read_results(s.output)
+    assert rep.ran == 1, rep.failures
+    assert df.loc[0, "engine"] == "builtin" and df.loc[0, "steps"] > 0
+    assert df.loc[0, "status"] in ("ok", "failed")
