@@ -98,7 +98,7 @@ def make_params(
     return prm
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def min_image(dx, dy, dz, L, offset):
     """Minimum-image separation in the LE box (dz first, then the shifted dx, then dy)."""
     half = 0.5 * L
@@ -108,12 +108,19 @@ def min_image(dx, dy, dz, L, offset):
     elif dz < -half:
         dz += L
         dx += offset
-    dx -= L * math.floor(dx / L + 0.5)
-    dy -= L * math.floor(dy / L + 0.5)
+    # |dx| < 2 L and |dy| < L for wrapped positions: conditional shifts, no division
+    while dx > half:
+        dx -= L
+    while dx < -half:
+        dx += L
+    if dy > half:
+        dy -= L
+    elif dy < -half:
+        dy += L
     return dx, dy, dz
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def vdw_force(s, ham, diam, s_min, s_max):
     """Magnitude (negative = attractive) of the vdW force Eq. (3) at gap ``s``.
 
@@ -130,7 +137,7 @@ def vdw_force(s, ham, diam, s_min, s_max):
     return -ham * d6 / (6.0 * s * s * a * a * b * b * b)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def wrap_positions(pos, L, offset):
     """Bring all particles into [0, L)^3, applying the LE x shift on z crossings."""
     n = pos.shape[0]
@@ -156,7 +163,7 @@ def wrap_positions(pos, L, offset):
         pos[i, 2] = z
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def build_neighbor_list(
     pos, L, offset, r_list, ncell, head, nxt, stamp,
     old_start, old_j, old_hist, new_start, new_j, new_hist,
@@ -244,7 +251,7 @@ def build_neighbor_list(
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def compute_forces(
     pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
     force, torque, acc, do_acc,
@@ -433,7 +440,7 @@ def compute_forces(
     return max_delta
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag):
     n = vel.shape[0]
     damp = 1.0
@@ -449,7 +456,7 @@ def _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag):
         omega[i, 2] = (omega[i, 2] + half_dt * torque[i, 2] * inv_i) * damp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run_steps(
     pos, vel, omega, force, torque, disp,
     nl_start, nl_j, hist, nb_start, nb_j, nb_hist, head, nxt, stamp,
@@ -457,7 +464,8 @@ def run_steps(
 ):
     """Integrate ``n_steps`` velocity-Verlet steps of sheared (LE) dynamics.
 
-    ``sf`` holds the float state ``[time, offset, time_of_last_build, max_speed]`` and is
+    ``sf`` holds the float state ``[time, offset, time_of_last_build, max_speed,
+    max_displacement_since_build]`` and is
     updated in place.  The contact virial and kinetic stress of every step are added to ``acc``.
     The Verlet list is rebuilt when ``2 max|non-affine displacement| + gdot r_list t_since``
     could exceed ``skin`` within the next step.
@@ -479,14 +487,9 @@ def run_steps(
     max_delta = 0.0
     vmax = sf[3]
     for step in range(n_steps):
-        # ---- list validity over the coming step
-        md2 = 0.0
-        for i in range(n):
-            q = disp[i, 0] * disp[i, 0] + disp[i, 1] * disp[i, 1] + disp[i, 2] * disp[i, 2]
-            if q > md2:
-                md2 = q
+        # ---- list validity over the coming step (sf[4]: max |disp| after the last drift)
         tsb = sf[0] - sf[2] + dt
-        worst = 2.0 * (math.sqrt(md2) + 1.5 * vmax * dt) + abs(gdot) * r_list * tsb
+        worst = 2.0 * (sf[4] + 1.5 * vmax * dt) + abs(gdot) * r_list * tsb
         if worst > skin:
             m = build_neighbor_list(
                 pos, L, sf[1], r_list, ncell, head, nxt, stamp,
@@ -506,6 +509,7 @@ def run_steps(
                 disp[i, 1] = 0.0
                 disp[i, 2] = 0.0
             sf[2] = sf[0]
+            sf[4] = 0.0
             rebuilds += 1
         # ---- first half kick
         _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag)
@@ -515,6 +519,7 @@ def run_steps(
         sf[1] = off
         sf[0] += dt
         vmax2 = 0.0
+        md2 = 0.0
         for i in range(n):
             cx = vel[i, 0]
             cy = vel[i, 1]
@@ -526,19 +531,25 @@ def run_steps(
             x = pos[i, 0] + (cx + gdot * (z + 0.5 * cz * dt - halfL)) * dt
             y = pos[i, 1] + cy * dt
             z += cz * dt
-            disp[i, 0] += cx * dt
-            disp[i, 1] += cy * dt
-            disp[i, 2] += cz * dt
+            d0 = disp[i, 0] + cx * dt
+            d1 = disp[i, 1] + cy * dt
+            d2 = disp[i, 2] + cz * dt
+            disp[i, 0] = d0
+            disp[i, 1] = d1
+            disp[i, 2] = d2
+            q = d0 * d0 + d1 * d1 + d2 * d2
+            if q > md2:
+                md2 = q
             if z >= L:
                 z -= L
                 x -= off
             elif z < 0.0:
                 z += L
                 x += off
-            if x >= L or x < 0.0:
-                x -= L * math.floor(x / L)
-                if x >= L:
-                    x -= L
+            while x >= L:
+                x -= L
+            while x < 0.0:
+                x += L
             if y >= L:
                 y -= L
             elif y < 0.0:
@@ -546,12 +557,16 @@ def run_steps(
             if z >= L:  # round-off at the upper edge
                 z -= L
                 x -= off
-                x -= L * math.floor(x / L)
+                while x < 0.0:
+                    x += L
+            if x >= L:
+                x = 0.0
             pos[i, 0] = x
             pos[i, 1] = y
             pos[i, 2] = z
         vmax = math.sqrt(vmax2)
         sf[3] = vmax
+        sf[4] = math.sqrt(md2)
         if not (vmax < vel_limit):
             return VELOCITY_BLOWUP, step, rebuilds, 0, max_delta
         # ---- forces at the new positions
@@ -564,7 +579,9 @@ def run_steps(
         if md > overlap_limit:
             return OVERLAP_BLOWUP, step + 1, rebuilds, 0, max_delta
         # ---- second half kick and kinetic stress
-        _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag)
+        damp = 1.0
+        if drag > 0.0:
+            damp = 1.0 / (1.0 + drag * half_dt)
         k00 = 0.0
         k01 = 0.0
         k02 = 0.0
@@ -572,9 +589,15 @@ def run_steps(
         k12 = 0.0
         k22 = 0.0
         for i in range(n):
-            cx = vel[i, 0]
-            cy = vel[i, 1]
-            cz = vel[i, 2]
+            cz = (vel[i, 2] + half_dt * force[i, 2] * inv_m) * damp
+            cx = (vel[i, 0] + half_dt * (force[i, 0] * inv_m - gdot * cz)) * damp
+            cy = (vel[i, 1] + half_dt * force[i, 1] * inv_m) * damp
+            vel[i, 0] = cx
+            vel[i, 1] = cy
+            vel[i, 2] = cz
+            omega[i, 0] = (omega[i, 0] + half_dt * torque[i, 0] * inv_i) * damp
+            omega[i, 1] = (omega[i, 1] + half_dt * torque[i, 1] * inv_i) * damp
+            omega[i, 2] = (omega[i, 2] + half_dt * torque[i, 2] * inv_i) * damp
             k00 += cx * cx
             k01 += cx * cy
             k02 += cx * cz
@@ -594,7 +617,7 @@ def run_steps(
     return OK, n_steps, rebuilds, 0, max_delta
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def contact_statistics(pos, nl_start, nl_j, L, offset, diam, counts):
     """Contacts (overlap > 0) per particle in ``counts``; returns
     ``(n_contacts, n_extension, n_compression, sum_overlap)``.
@@ -633,7 +656,7 @@ def contact_statistics(pos, nl_start, nl_j, L, offset, diam, counts):
     return nc, n_ext, n_com, sum_ov
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def z_profiles(pos, vel, L, diam, nbins, vprof, phiprof):
     """Mean peculiar x-velocity (by centre) and volume fraction (exact sphere-slab volumes) in
     ``nbins`` slabs across z."""
@@ -667,7 +690,7 @@ def z_profiles(pos, vel, L, diam, nbins, vprof, phiprof):
         phiprof[b] /= slab
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def elastic_energy(pos, nl_start, nl_j, hist, L, offset, prm):
     """Stored elastic energy of the normal springs plus tangential springs.
 
@@ -698,7 +721,7 @@ def elastic_energy(pos, nl_start, nl_j, hist, L, offset, prm):
     return e
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def random_sequential_packing(n, L, diam, seed, max_tries):
     """Random non-overlapping (hard-sphere) positions by random sequential addition in a cubic
     periodic box, using a cell grid; returns (positions, number placed)."""

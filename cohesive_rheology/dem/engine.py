@@ -31,6 +31,7 @@ __all__ = [
     "prepare",
     "run_builtin",
     "advance",
+    "make_state",
     "kernel_params",
     "DEFAULT_SKIN",
 ]
@@ -93,7 +94,7 @@ class DEMState:
     hist : ndarray, shape (capacity, 3)
         Tangential spring (contact history) of each listed pair.
     sf : ndarray, shape (4,)
-        ``[time, LE offset, time of last build, max speed]``.
+        ``[time, LE offset, time of last build, max speed, max displacement since build]``.
     L, gdot, r_list, skin, ncell : float/int
         Box edge, shear rate, list range, skin, cells per edge.
     steps : int
@@ -188,6 +189,7 @@ class DEMState:
         self.hist[:m] = s["nb_hist"][:m]
         self.disp[:] = 0.0
         self.sf[2] = self.sf[0]
+        self.sf[4] = 0.0
 
     # --------------------------------------------------------------- checkpoint
     def arrays(self) -> dict[str, Any]:
@@ -234,10 +236,40 @@ def _new_state(scene: Scene, pos: np.ndarray, L: float, gdot: float, skin: float
         scene=scene, pos=pos, vel=np.zeros((n, 3)), omega=np.zeros((n, 3)),
         force=np.zeros((n, 3)), torque=np.zeros((n, 3)), disp=np.zeros((n, 3)),
         nl_start=np.zeros(n + 1, np.int64), nl_j=np.zeros(cap, np.int64),
-        hist=np.zeros((cap, 3)), sf=np.zeros(4), L=L, gdot=gdot, r_list=r_list, skin=skin,
+        hist=np.zeros((cap, 3)), sf=np.zeros(5), L=L, gdot=gdot, r_list=r_list, skin=skin,
         ncell=ncell,
     )
     st.rebuild()
+    return st
+
+
+def make_state(
+    scene: Scene,
+    pos: np.ndarray,
+    vel: np.ndarray | None = None,
+    omega: np.ndarray | None = None,
+    *,
+    box_length: float | None = None,
+    gdot: float | None = None,
+    skin: float = DEFAULT_SKIN,
+) -> DEMState:
+    """A state from given positions and peculiar velocities (for tests and custom set-ups).
+
+    Forces are computed once (without advancing the contact history).  ``box_length`` and
+    ``gdot`` default to the scene's; any number of particles is accepted here.
+    """
+    L = scene.box_length if box_length is None else float(box_length)
+    g = scene.shear_rate if gdot is None else float(gdot)
+    pos = np.array(pos, dtype=float, order="C")
+    K.wrap_positions(pos, L, 0.0)
+    st = _new_state(scene, pos, L, g, skin, scene.r_cut)
+    if vel is not None:
+        st.vel[:] = vel
+    if omega is not None:
+        st.omega[:] = omega
+    acc = np.zeros(K.N_ACC)
+    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
+                     st.gdot, kernel_params(scene), scene.dt, False, st.force, st.torque, acc, False)
     return st
 
 

@@ -1,0 +1,92 @@
+"""Block averaging (Flyvbjerg-Petersen / Jonsson) and ShearResult plumbing."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cohesive_rheology.dem import Scene, block_average, ratio_average, result_from_samples
+from cohesive_rheology.dem.result import homogeneity
+
+
+def ar1(n: int, a: float, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    x = np.empty(n)
+    x[0] = rng.normal() / math.sqrt(1 - a * a)
+    e = rng.normal(size=n)
+    for i in range(1, n):
+        x[i] = a * x[i - 1] + e[i]
+    return x
+
+
+def test_block_average_recovers_ar1_standard_error():
+    # AR(1): var = 1/(1-a^2), integrated correlation (1+a)/(1-a): sem = sqrt(var (1+a)/(1-a) / n)
+    a, n = 0.9, 2**15
+    exact = math.sqrt(1 / (1 - a * a) * (1 + a) / (1 - a) / n)
+    sems = [block_average(ar1(n, a, s)).sem for s in range(6)]
+    assert np.mean(sems) == pytest.approx(exact, rel=0.15)
+    naive = ar1(n, a, 0).std() / math.sqrt(n)
+    assert naive < 0.4 * exact  # the naive error would be far too small
+
+
+def test_block_average_uncorrelated():
+    x = np.random.default_rng(1).normal(size=3000)
+    b = block_average(x)
+    assert b.sem == pytest.approx(1 / math.sqrt(3000), rel=0.1)
+    assert b.converged
+
+
+def test_ratio_average_delta_method():
+    rng = np.random.default_rng(2)
+    den = 2.0 + 0.1 * rng.normal(size=4000)
+    num = 0.5 * den + 0.01 * rng.normal(size=4000)  # ratio 0.5 with small independent noise
+    r = ratio_average(num, den)
+    assert r.mean == pytest.approx(0.5, abs=4 * r.sem)  # 4 sigma: a deterministic seed, no flakes
+    assert r.sem == pytest.approx(0.01 / 2 / math.sqrt(4000), rel=0.15)
+
+
+def test_homogeneity_flags_a_band():
+    nb, n = 6, 200
+    z = (np.arange(nb) + 0.5) / nb
+    flat = np.zeros((n, nb))
+    phi = np.full((n, nb), 0.55)
+    assert homogeneity(flat, phi, 0.55)[0]
+    band = np.tile(np.where(z > 0.5, 0.5, 0.0) - (z - 0.5), (n, 1))  # all shear in one layer
+    ok, vm, _ = homogeneity(band, phi, 0.55)
+    assert not ok and vm > 0.1
+    clump = phi.copy()
+    clump[:, :3] = 0.75
+    clump[:, 3:] = 0.35
+    assert not homogeneity(flat, clump, 0.55)[0]
+
+
+def test_result_from_samples_and_rows():
+    sc = Scene(phi=0.6, gamma_hat=1e-3, n_particles=100)
+    n = 400
+    rng = np.random.default_rng(3)
+    stress = np.zeros((n, 3, 3))
+    p = 1e-3 + 1e-5 * rng.normal(size=n)
+    for i in range(3):
+        stress[:, i, i] = p
+    stress[:, 0, 2] = stress[:, 2, 0] = -0.35 * p  # compression-positive: tau = -sigma_xz
+    samples = {"strain": np.linspace(0.01, 4.0, n), "stress": stress,
+               "coordination": np.full(n, 4.5)}
+    res = result_from_samples(sc, samples, average_strain=2.0, steps=1000, wall_time=2.0)
+    assert res.pressure == pytest.approx(1e-3, rel=1e-3)
+    assert res.stress_ratio == pytest.approx(0.35, rel=1e-6)
+    assert res.shear_stress > 0
+    assert 190 <= res.n_samples <= 202
+    assert res.homogeneous is None  # no profiles given
+    assert res.particle_steps_per_s == pytest.approx(100 * 1000 / 2.0)
+    row = res.to_row()
+    assert row["phi"] == 0.6 and row["pressure"] == res.pressure and "sigma_xz" in row
+    import json
+
+    json.dumps(res.to_dict())  # plain types only
+    six = np.stack([stress[:, 0, 0], stress[:, 1, 1], stress[:, 2, 2], stress[:, 0, 1],
+                    stress[:, 0, 2], stress[:, 1, 2]], axis=1)
+    res6 = result_from_samples(sc, {**samples, "stress": six}, average_strain=2.0, steps=1000,
+                               wall_time=2.0)
+    assert res6.pressure == res.pressure and res6.shear_stress == res.shear_stress
