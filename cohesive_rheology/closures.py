@@ -31,6 +31,7 @@ computed in float64.
 from __future__ import annotations
 
 import enum
+import functools
 from typing import NamedTuple
 
 import numpy as np
@@ -101,6 +102,178 @@ def _inputs(phi, gamma_hat, bond, *, check: bool, allow_zero_rate: bool = False)
 
 def _out(x: np.ndarray, scalar: bool):
     return float(x) if scalar else x
+
+
+# ---------------------------------------------------------------------------------------------
+# fused, cache-blocked evaluation of the blended functions
+# ---------------------------------------------------------------------------------------------
+#
+# The public blended functions evaluate Eq. (10) and Eqs. (13)-(15), (19)/(25)/(26) in blocks of
+# _BLOCK points that stay in cache, sharing log(gamma_hat) and log|phi - phi_c| between the terms
+# and using numpy's SIMD exp/log. The composition of the per-equation functions below
+# (_pressure_terms/_blend, _stress_ratio_from) is the reference; tests/test_closure_fastpath.py
+# checks the two agree to round-off. Set USE_FAST = False to use the reference path.
+
+#: Use the fused evaluator (True) or the per-equation reference composition (False).
+USE_FAST = True
+_BLOCK = 8192
+_TINY = 1e-300
+MODE_PRESSURE, MODE_ETA, MODE_TAU, MODE_INERTIAL = 0, 1, 2, 3
+_P_NAMES = ("phi_c", "chi", "eps", "alpha_qs", "alpha_int", "alpha_inert", "phi_a",
+            "alpha_coh1", "alpha_coh2")
+_ETA_NAMES = ("eta_s", "alpha_1", "I_0", "beta_1", "gamma_hat_0", "alpha_2", "beta_2",
+              "alpha_4")
+
+
+def _flat(x: np.ndarray, shape: tuple, n: int):
+    if x.size == 1:
+        return float(x.reshape(()))
+    if x.shape == shape:
+        return np.ascontiguousarray(x).reshape(n)
+    return np.ascontiguousarray(np.broadcast_to(x, shape)).reshape(n)
+
+
+def _power(x, a: float):
+    if a == 1.0:
+        return x
+    if a == 2.0:
+        return x * x
+    if a == 1.5:
+        return x * np.sqrt(x)
+    return x ** a
+
+
+def _valid_fast(fp, fg, fb, allow_zero_rate: bool) -> bool:
+    """Cheap range check with min/max (NaN propagates and fails)."""
+    with np.errstate(invalid="ignore"):
+        ok = 0.0 < np.min(fp) and np.max(fp) < PHI_MAX
+        gmin = np.min(fg)
+        ok = ok and (gmin >= 0.0 if allow_zero_rate else gmin > 0.0) and np.max(fg) < np.inf
+        ok = ok and np.min(fb) >= 0.0 and np.max(fb) < np.inf
+    return bool(ok)
+
+
+def _block(ph, gg, bb, mode, c, k_coh, rognon, any_coh, any_zero_rate):
+    """One cache-sized block of Eq. (10) (and Eqs. 13-15, 19/25/26); in-place to save traffic."""
+    (phi_c, chi, eps, a_qs, a_int, a_inert, phi_a, a_c1, a_c2, eta_s, a1, i0, b1, g0, a2, b2,
+     a4) = c
+    # branch b = p_int + p_coh2, Eqs. (8), (12)
+    bbr = np.log(gg)
+    bbr *= 2.0 * eps / (eps + chi)
+    np.exp(bbr, out=bbr)
+    bbr *= a_int
+    if any_coh:
+        # log(0) and exp(-inf) take numpy's slow path: offset Bo* = 0 and mask it out exactly
+        t = bb + _TINY
+        np.log(t, out=t)
+        t *= eps / (eps + chi)
+        np.exp(t, out=t)
+        t *= a_c2 * (bb > 0.0)
+        bbr += t
+    d = ph - phi_c
+    above = d >= 0.0
+    s = np.abs(d)
+    # one exp for both branches: s^eps above phi_c (Eq. 7), s^-chi below (Eq. 9)
+    e = np.log(s)
+    e *= above * (eps + chi) - chi
+    np.exp(e, out=e)
+    up = e * a_qs
+    up += bbr
+    aa = e
+    aa *= gg
+    aa *= gg
+    aa *= a_inert
+    if any_coh:
+        w = ph - phi_a
+        np.abs(w, out=w)
+        w *= bb
+        w *= a_c1
+        w /= s
+        aa += w
+    den = aa + bbr
+    aa /= den
+    aa *= bbr
+    if any_zero_rate:
+        aa[~(den > 0.0)] = 0.0
+    p = np.where(above, up, aa)
+    if mode == MODE_PRESSURE:
+        return p
+    inert = np.sqrt(p)
+    np.divide(gg, inert, out=inert)
+    if mode == MODE_INERTIAL:
+        return inert
+    x = _power(inert, b1)
+    eta = x / (x + i0 ** b1)
+    eta *= a1
+    eta += eta_s
+    y = _power(gg, b2)
+    soft = y / (y + g0 ** b2)
+    soft *= a2
+    eta -= soft
+    if any_coh:
+        cc = np.sqrt(bb)
+        cc *= a4
+        cor = gg + cc
+        np.divide(cc, cor, out=cor)
+        kk = (ph - phi_a) * ph if rognon else ph * 1.0
+        kk *= k_coh
+        kk *= bb
+        kk /= p
+        kk *= cor
+        eta += kk
+    if mode == MODE_ETA:
+        return eta
+    eta *= p
+    return eta
+
+
+@functools.lru_cache(maxsize=64)
+def _fast_constants(params: ParameterSet, with_eta: bool):
+    vals = [getattr(params, n) for n in _P_NAMES]
+    k_coh = None
+    if with_eta:
+        vals += [getattr(params, n) for n in _ETA_NAMES]
+        k_coh = params.alpha_5 if params.cohesion == "rognon" else params.alpha_3
+        if k_coh is None:
+            return None
+    else:
+        vals += [0.0] * len(_ETA_NAMES)
+    if any(v is None for v in vals):
+        return None
+    return tuple(vals), k_coh
+
+
+def _fast(phi, gamma_hat, bond, params, mode, check, allow_zero_rate=False):
+    """Fused evaluation; None where the reference path must be used (a constant is missing)."""
+    if not USE_FAST:
+        return None
+    consts = _fast_constants(params, mode != MODE_PRESSURE)
+    if consts is None:
+        return None
+    scalar = np.ndim(phi) == 0 and np.ndim(gamma_hat) == 0 and np.ndim(bond) == 0
+    pa, ga, ba = _as_f64(phi), _as_f64(gamma_hat), _as_f64(bond)
+    shape = np.broadcast_shapes(pa.shape, ga.shape, ba.shape)
+    n = int(np.prod(shape))
+    if n == 0:
+        return np.empty(shape)
+    fp, fg, fb = (_flat(x, shape, n) for x in (pa, ga, ba))
+    if check and not _valid_fast(fp, fg, fb, allow_zero_rate):
+        _inputs(phi, gamma_hat, bond, check=True, allow_zero_rate=allow_zero_rate)  # raises
+    any_coh = bool(np.max(fb) > 0.0)
+    any_zero = allow_zero_rate and bool(np.min(fg) == 0.0)
+    c, k_coh = consts
+    rognon = params.cohesion == "rognon"
+    out = np.empty(n)
+    # broadcast scalars once to a block-sized array (the block works in place)
+    m = min(n, _BLOCK)
+    fp, fg, fb = (np.full(m, x) if isinstance(x, float) else x for x in (fp, fg, fb))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for i0 in range(0, n, _BLOCK):
+            i1 = min(i0 + _BLOCK, n)
+            args = [x[:i1 - i0] if x.shape[0] == m and n > m else x[i0:i1]
+                    for x in (fp, fg, fb)]
+            out[i0:i1] = _block(*args, mode, c, k_coh, rognon, any_coh, any_zero)
+    return float(out[0]) if scalar else out.reshape(shape)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -278,6 +451,9 @@ def pressure(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: Para
     >>> round(cr.pressure(0.62, 1e-4, 0.0, ps), 6)
     0.000115
     """
+    fast = _fast(phi, gamma_hat, bond, params, MODE_PRESSURE, check, allow_zero_rate=True)
+    if fast is not None:
+        return fast
     phi, g, b, scalar = _inputs(phi, gamma_hat, bond, check=check, allow_zero_rate=True)
     return _out(_blend(*_pressure_terms(phi, g, b, params)), scalar)
 
@@ -450,6 +626,9 @@ def stress_ratio(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: 
     >>> round(cr.stress_ratio(0.62, 1e-4, 0.0, ps), 4)
     0.268
     """
+    fast = _fast(phi, gamma_hat, bond, params, MODE_ETA, check)
+    if fast is not None:
+        return fast
     phi, g, b, scalar = _inputs(phi, gamma_hat, bond, check=check)
     p = _blend(*_pressure_terms(phi, g, b, params))
     eta, _ = _stress_ratio_from(phi, g, b, p, params)
@@ -459,6 +638,9 @@ def stress_ratio(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: 
 def shear_stress(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: ParameterSet, *,
                  check: bool = True):
     r"""Scaled shear stress tau = eta p (tau d/k Hookean, tau/k Hertz); see :func:`stress_ratio`."""
+    fast = _fast(phi, gamma_hat, bond, params, MODE_TAU, check)
+    if fast is not None:
+        return fast
     phi, g, b, scalar = _inputs(phi, gamma_hat, bond, check=check)
     p = _blend(*_pressure_terms(phi, g, b, params))
     eta, _ = _stress_ratio_from(phi, g, b, p, params)
@@ -472,6 +654,9 @@ def inertial_number(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, param
     The pressure is the blended model of Eq. (10). Note I is independent of the stiffness scaling:
     for Hertz p_hat = p/k and gamma_hat = gdot d sqrt(rho_s/k), so the ratio is the same.
     """
+    fast = _fast(phi, gamma_hat, bond, params, MODE_INERTIAL, check)
+    if fast is not None:
+        return fast
     phi, g, b, scalar = _inputs(phi, gamma_hat, bond, check=check)
     p = _blend(*_pressure_terms(phi, g, b, params))
     return _out(g / np.sqrt(p), scalar)
