@@ -274,10 +274,10 @@ def build_deck(scene: Scene, opts: DeckOptions, *, table: "VdwTable | None" = No
     add("thermo_modify norm no flush yes")
     add(f"thermo {max(ns * 50, 1000)}")
     add(f"fix ts all ave/time {ns} 1 {ns} c_pr[*] c_prk[*] c_zs c_z2[*] c_tdef[1] c_tdef[2] "
-        f"c_tdef[3] c_dave c_dmin file {TS_FILE}")
+        f"c_tdef[3] c_dave c_dmin file {TS_FILE} format ' %.12g'")
     add(f"compute layers all chunk/atom bin/1d z lower {1.0 / opts.n_bins:.17g} units reduced")
     add("variable vxp atom (vx-v_gdot*(z-zlo))")
-    add(f"fix prof all ave/chunk {ns} 1 {ns} layers v_vxp density/number file {PROFILE_FILE}")
+    add(f"fix prof all ave/chunk {ns} 1 {ns} layers v_vxp density/number file {PROFILE_FILE} format ' %.10g'")
     add("")
     add('if "${shear_steps} > 0" then "run ${shear_steps}"')
     return "\n".join(lines) + "\n"

@@ -35,6 +35,8 @@ import numpy as np
 __all__ = ["drive", "read_timeseries", "read_profiles", "LammpsRunError"]
 
 STATUS_FILE = "status.json"
+#: Blow-up bound on the overlap (units of d), the built-in engine's value.
+OVERLAP_LIMIT = 0.25
 CONFIG_FILE = "driver.json"
 
 
@@ -228,10 +230,10 @@ def _shear_loop(lmp: Any, cfg: dict[str, Any], rank: int, workdir: Path, ts_file
             if not np.all(np.isfinite(last)):
                 raise LammpsRunError(f"non-finite stress at step {steps}: the run blew up; use a "
                                      "smaller Scene.dt_fraction")
-            if 0 < last[i_dmin] < 0.85:
+            if 0 < last[i_dmin] < 1.0 - OVERLAP_LIMIT:
                 raise LammpsRunError(
                     f"overlap of {1 - last[i_dmin]:.3f} d at step {steps}: beyond a sane bound "
-                    "(0.15 d); the time step is too large for this state, use a smaller "
+                    f"({OVERLAP_LIMIT} d, as the built-in engine); the time step is too large for this state, use a smaller "
                     "Scene.dt_fraction")
             p_now = (last[i_pxx] + last[i_pxx + 1] + last[i_pzz]) / 3.0
             if bar is not None:

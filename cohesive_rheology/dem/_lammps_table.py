@@ -25,9 +25,11 @@ from .scene import Scene
 
 __all__ = ["TablePiece", "VdwTable", "vdw_force", "vdw_energy", "make_vdw_table", "R_INNER"]
 
-#: Inner bound of the table, centre distance in d: overlaps up to 0.1 d are tabulated (LAMMPS
-#: stops with "Pair distance < table inner cutoff" beyond, which is a blow-up anyway).
-R_INNER = 0.9
+#: Inner bound of the table, centre distance in d, per contact model: overlaps up to 0.1 d
+#: (Hookean) or 0.25 d (Hertz, whose soft contacts under cohesion overlap more; 0.25 d is the
+#: built-in engine's blow-up bound) are tabulated.  LAMMPS stops with "Pair distance < table
+#: inner cutoff" beyond, which is a blow-up anyway.
+R_INNER = {"hookean": 0.9, "hertz": 0.75}
 
 
 def vdw_force(r: np.ndarray, scene: Scene, s_sat: float | None = None) -> np.ndarray:
@@ -209,7 +211,7 @@ def _piece(keyword: str, scene: Scene, s_kink: float, s_cut: float, h: float, r_
     return TablePiece(keyword, n, math.sqrt(lo2), math.sqrt(b2), r, en(r), f)
 
 
-def make_vdw_table(scene: Scene, rel_tol: float = 5e-4, r_inner: float = R_INNER) -> VdwTable:
+def make_vdw_table(scene: Scene, rel_tol: float = 5e-4, r_inner: float | None = None) -> VdwTable:
     """Build the LAMMPS tables of Eq. (3) for ``scene`` with relative force error below ``rel_tol``.
 
     The node spacing near each kink follows from the linear-interpolation error
@@ -222,14 +224,17 @@ def make_vdw_table(scene: Scene, rel_tol: float = 5e-4, r_inner: float = R_INNER
         ``cohesion="vdw"`` with ``bond > 0``.
     rel_tol : float
         Largest allowed relative force error (default 5e-4; the issue asks for 1e-3).
-    r_inner : float
-        Inner bound of the tables (units of d); overlaps beyond ``d - r_inner`` stop LAMMPS.
+    r_inner : float, optional
+        Inner bound of the tables (units of d; default :data:`R_INNER` of the contact model);
+        overlaps beyond ``d - r_inner`` stop LAMMPS.
     """
     if scene.cohesion != "vdw" or scene.bond <= 0:
         raise ValueError(f"make_vdw_table needs cohesion='vdw' with bond > 0, got "
                          f"cohesion={scene.cohesion!r}, bond={scene.bond}")
     if not 0 < rel_tol < 0.1:
         raise ValueError(f"rel_tol must be in (0, 0.1), got {rel_tol}")
+    if r_inner is None:
+        r_inner = R_INNER[scene.contact]
     if not 0 < r_inner < scene.diameter:
         raise ValueError(f"r_inner must be in (0, d), got {r_inner}")
     s_min, s_max = scene.s_min, scene.s_max * scene.diameter
