@@ -82,8 +82,10 @@ __all__ = [
     "RUN_KEYS",
 ]
 
-#: A run whose largest overlap exceeds this fraction of d is recorded as a blow-up.
-BLOWUP_OVERLAP = 0.1
+#: A run whose largest overlap exceeds this fraction of d is recorded as a blow-up: particles
+#: half-way through each other mean the integration broke down.  (Soft Hookean particles at
+#: gamma_hat = 0.1 reach overlaps of about 0.2 d physically, so the bound is not lower.)
+BLOWUP_OVERLAP = 0.5
 
 #: Run settings a point may carry (the rest of its keys are Scene fields).
 RUN_KEYS = ("strain", "average_strain", "target_rel_err", "max_strain", "engine")

@@ -168,7 +168,7 @@ def test_failures_are_recorded_and_excluded_from_fits(tmp_path):
 
 def test_classify_blow_up():
     assert sw.classify({"pressure": float("nan"), "shear_stress": 1.0})[0] == "failed"
-    st, why = sw.classify({"pressure": 1.0, "shear_stress": 0.3, "extra_max_overlap": 0.3})
+    st, why = sw.classify({"pressure": 1.0, "shear_stress": 0.3, "extra_max_overlap": 0.6})
     assert st == "failed" and "overlap" in why
     assert sw.classify({"pressure": 1.0, "shear_stress": 0.3, "homogeneous": True}) == ("ok", "")
 

@@ -1,0 +1,42 @@
+"""Fig. 1 redrawn: scaled pressure p d/k against gamma_hat, mu = 0.1, Hookean + vdW.
+
+Panels: (a) Bo* = 0, (b) Bo* = 1e-3, (c) Bo* = 1e-2 (the paper's 5e-6 and 5e-5 are replaced by
+the Bo* of our campaign, chosen so that the cohesive regime lies at affordable rates).
+Points: our DEM (good rows); lines: Eq. (10) with the fitted (solid) and Table I (dashed) sets.
+Run: python validation/fig01_pressure_regimes.py
+"""
+import numpy as np
+import matplotlib.pyplot as plt
+
+import fig_common as fc
+import cohesive_rheology as cr
+
+
+def main():
+    df = fc.dataset()
+    fitted, table, note = fc.parameter_sets()
+    bonds = (0.0, 1e-3, 1e-2)
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), sharey=True)
+    g = np.logspace(-5, -0.5, 200)
+    for ax, bo in zip(axes, bonds):
+        sub = df[np.isclose(df["bond"].astype(float), bo)] if len(df) else df
+        phis = sorted(set(np.round(sub["phi"].astype(float), 4))) if len(sub) else []
+        phis = phis or [0.55, 0.59, 0.614, 0.63]
+        col = fc.colors(phis)
+        for phi in phis:
+            s = sub[np.isclose(sub["phi"].astype(float), phi)] if len(sub) else sub
+            if len(s):
+                fc.errorbar(ax, s["gamma_hat"], s["pressure"], s["pressure_err"],
+                            color=col[phi], label=f"phi={phi:g}")
+            fc.model_lines(ax, lambda x, ps: cr.pressure(phi, x, bo, ps), g, fitted, table,
+                           note, col[phi])
+        ax.set_xscale("log"); ax.set_yscale("log")
+        ax.set_xlabel(r"$\hat\gamma$"); ax.set_ylim(1e-8, 1e-1)
+        fc.title(ax, f"Bo* = {bo:g}; solid: fitted, dashed: {note}", len(sub))
+        ax.legend(fontsize=6, ncol=2)
+    axes[0].set_ylabel("p d / k")
+    fc.save(fig, "fig01_pressure_regimes.png")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,45 @@
+"""Fig. 9 redrawn: p / Bo* against phi in the cohesive regime (mu = 0.1), with the line
+alpha_coh1 |phi - phi_a| / |phi_c - phi| of Eq. (11) (fitted solid, Table I dashed).
+Points: cohesive runs with a cohesive (Eq. 11) share >= 0.8 under the fitted set.
+Run: python validation/fig09_cohesive_pressure.py
+"""
+import numpy as np
+import matplotlib.pyplot as plt
+
+import fig_common as fc
+import cohesive_rheology as cr
+from cohesive_rheology import calibration as cal
+
+
+def main():
+    df = fc.dataset()
+    fitted, table, note = fc.parameter_sets()
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    n = 0
+    ref = fitted if fc.has_all(fitted, ("alpha_inert", "alpha_coh2")) else None
+    if len(df) and ref is not None:
+        co = df[(df["bond"].astype(float) > 0) & (df["phi"].astype(float) < ref.phi_c)]
+        if len(co):
+            sh = cal.regime_shares(co["phi"].to_numpy(float), co["gamma_hat"].to_numpy(float),
+                                   co["bond"].to_numpy(float), ref)["cohesive_1"]
+            s = co[sh >= 0.8]
+            n = len(s)
+            col = fc.colors(s["bond"].astype(float))
+            for bo in sorted(col):
+                t = s[np.isclose(s["bond"].astype(float), bo)]
+                fc.errorbar(ax, t["phi"], t["pressure"] / bo, t["pressure_err"] / bo,
+                            color=col[bo], label=f"Bo*={bo:g}, gamma_hat={', '.join(f'{g:g}' for g in sorted(set(t['gamma_hat'])))}")
+    phi = np.linspace(0.46, 0.612, 200)
+    for ps, ls, lab in ((fitted, "-", "fitted"), (table, "--", "Table I")):
+        if ps is not None:
+            ax.plot(phi, cr.p_cohesive_1(phi, 1.0, ps.phi_c, ps.phi_a, ps.alpha_coh1), ls,
+                    color="k", lw=1.2, label=f"Eq. (11), {lab}: phi_a={ps.phi_a:.3f}, "
+                    f"alpha_coh1={ps.alpha_coh1:.3g}, phi_c={ps.phi_c:.3f}")
+    ax.set_yscale("log"); ax.set_xlabel("phi"); ax.set_ylabel("(p d/k) / Bo*")
+    ax.legend(fontsize=6)
+    fc.title(ax, "Fig. 9: cohesive regime, mu = 0.1", n)
+    fc.save(fig, "fig09_cohesive_pressure.png")
+
+
+if __name__ == "__main__":
+    main()

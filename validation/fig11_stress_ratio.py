@@ -1,0 +1,37 @@
+"""Fig. 11 redrawn: stress ratio eta = tau/p against gamma_hat, mu = 0.1, panels Bo* = 0, 1e-3,
+1e-2, with Eqs. (13)-(15), (19) evaluated on the model pressure of Eq. (10) (fitted solid,
+Table I dashed).  Run: python validation/fig11_stress_ratio.py
+"""
+import numpy as np
+import matplotlib.pyplot as plt
+
+import fig_common as fc
+import cohesive_rheology as cr
+
+
+def main():
+    df = fc.dataset()
+    fitted, table, note = fc.parameter_sets()
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), sharey=True)
+    g = np.logspace(-5, -0.7, 200)
+    for ax, bo in zip(axes, (0.0, 1e-3, 1e-2)):
+        sub = df[np.isclose(df["bond"].astype(float), bo)] if len(df) else df
+        phis = sorted(set(np.round(sub["phi"].astype(float), 4))) if len(sub) else []
+        phis = phis or [0.55, 0.59, 0.614, 0.63]
+        col = fc.colors(phis)
+        for phi in phis:
+            s = sub[np.isclose(sub["phi"].astype(float), phi)] if len(sub) else sub
+            if len(s):
+                fc.errorbar(ax, s["gamma_hat"], s["stress_ratio"], s["stress_ratio_err"],
+                            color=col[phi], label=f"phi={phi:g}")
+            fc.model_lines(ax, lambda x, ps: cr.stress_ratio(phi, x, bo, ps), g, fitted, table,
+                           note, col[phi])
+        ax.set_xscale("log"); ax.set_xlabel(r"$\hat\gamma$"); ax.set_ylim(0, 1.5)
+        fc.title(ax, f"Bo* = {bo:g}; solid fitted, dashed {note}", len(sub))
+        ax.legend(fontsize=6, ncol=2)
+    axes[0].set_ylabel(r"$\eta = \tau/p$")
+    fc.save(fig, "fig11_stress_ratio.png")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,118 @@
+"""Shared helpers of the figure scripts validation/fig*.py (the paper's figures, redrawn).
+
+Every figure shows our DEM points (``data/dem/*.csv``, good rows only: status ok and homogeneous,
+error bars = block-averaging standard errors) and model lines from two parameter sets:
+
+* **fitted**: our calibration (``data/fits/hookean-vdw-mu0.1.json``), solid lines;
+* **Table I**: the paper's constants, dashed; the transcription lost alpha_inert and alpha_coh2,
+  so those two are taken from our fit, and the legend says so.
+
+A figure for which no DEM rows exist yet draws the model lines only and says so in its title.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+import cohesive_rheology as cr  # noqa: E402
+from cohesive_rheology import calibration as cal  # noqa: E402
+
+FIG_DIR = ROOT / "docs" / "figures"
+FIT_FILE = ROOT / "data" / "fits" / "hookean-vdw-mu0.1.json"
+DATA_GLOB = str(ROOT / "data" / "dem" / "*.csv")
+PHI_LIST = (0.52, 0.55, 0.57, 0.58, 0.59, 0.60, 0.605, 0.614, 0.62, 0.63, 0.64)
+
+
+def dataset():
+    """All good rows of mu = 0.1 Hookean runs (empty DataFrame when there are none)."""
+    import pandas as pd
+
+    files = sorted(f for f in glob.glob(DATA_GLOB) if "dryrun" not in f)
+    if not files:
+        return pd.DataFrame(columns=["phi", "gamma_hat", "bond", "pressure", "pressure_err"])
+    df = cal.load_dataset(files)
+    return cal.good_points(df, mu=0.1, contact="hookean")
+
+
+def all_rows():
+    """All rows, failed ones included (for counting)."""
+    import pandas as pd
+
+    files = sorted(f for f in glob.glob(DATA_GLOB) if "dryrun" not in f)
+    return cal.load_dataset(files) if files else pd.DataFrame()
+
+
+def parameter_sets():
+    """(fitted, table_i, note): the two line sets and a legend note."""
+    table = cr.parameter_set("hookean-vdw", 0.1)
+    if FIT_FILE.exists():
+        fitted = cal.fitted_parameter_set(FIT_FILE)
+        fill = {n: getattr(fitted, n) for n in ("alpha_inert", "alpha_coh2")
+                if getattr(table, n) is None and getattr(fitted, n) is not None}
+        table = dataclasses.replace(table, **fill)
+        note = "Table I" + (f" (+ our {', '.join(fill)})" if fill else "")
+        return fitted, table, note
+    return None, table, "Table I"
+
+
+def has_all(ps, names) -> bool:
+    return ps is not None and all(getattr(ps, n) is not None for n in names)
+
+
+def colors(values):
+    cmap = plt.get_cmap("viridis")
+    vals = sorted(set(values))
+    return {v: cmap(i / max(1, len(vals) - 1)) for i, v in enumerate(vals)}
+
+
+def nearest_phi(phi: float) -> float:
+    return round(float(phi), 4)
+
+
+def errorbar(ax, x, y, yerr, **kw):
+    yerr = np.where(np.isfinite(yerr), yerr, 0.0)
+    kw.setdefault("fmt", "o")
+    kw.setdefault("ms", 4)
+    kw.setdefault("capsize", 2)
+    return ax.errorbar(x, y, yerr=yerr, **kw)
+
+
+def title(ax, text: str, n_points: int) -> None:
+    if n_points == 0:
+        text += "\n(no DEM data yet: model lines only)"
+    ax.set_title(text, fontsize=9)
+
+
+def save(fig, name: str) -> Path:
+    FIG_DIR.mkdir(parents=True, exist_ok=True)
+    path = FIG_DIR / name
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    print(f"wrote {path}")
+    return path
+
+
+def model_lines(ax, fn, xs, fitted, table, note, color, label=None):
+    """Draw fn(x, ps) for the fitted (solid) and Table I (dashed) sets where they are complete."""
+    for ps, ls, lab in ((fitted, "-", "fitted"), (table, "--", note)):
+        if ps is None:
+            continue
+        try:
+            y = fn(xs, ps)
+        except cr.MissingParameterError:
+            continue
+        ax.plot(xs, y, ls=ls, color=color, lw=1.2,
+                label=(f"{label}, {lab}" if label else lab))
