@@ -1,0 +1,10 @@
+"""Continuum solvers (FiPy) that consume the closures: chute flow and plane shear.
+
+>>> from cohesive_rheology.continuum import solve_chute, solve_plane_shear
+"""
+
+from ._common import ConvergenceError, NoSteadyStateError  # noqa: F401
+from .chute import ChuteResult, chute_quadrature, solve_chute  # noqa: F401
+
+__all__ = ["solve_chute", "chute_quadrature", "ChuteResult", "ConvergenceError",
+           "NoSteadyStateError"]

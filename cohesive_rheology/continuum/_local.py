@@ -1,0 +1,130 @@
+r"""Local constitutive law at an imposed pressure, shared by the continuum solvers.
+
+Both solvers know the pressure p at every point (lithostatic in the chute, uniform in plane shear)
+and the shear rate gamma_hat; the volume fraction follows from the pressure closure (Eq. 10)
+through :func:`cohesive_rheology.closures.volume_fraction`, and the shear stress is
+tau = eta(phi, gamma_hat, Bo*) p with eta from Eqs. (13)-(15), (19)/(25)/(26).
+
+Regularisation for gamma_hat -> 0
+---------------------------------
+At rest the stress ratio is indeterminate (the closures require gamma_hat > 0) and the secant
+viscosity tau / gamma_hat diverges. With a regularising rate gamma_r > 0 the solvers use
+
+.. math:: \tau_r(\dot\gamma) = \tau(\gamma_e)\,\dot\gamma/\gamma_e, \qquad
+          \gamma_e = \sqrt{\dot\gamma^2 + \gamma_r^2}
+
+(Bercovier & Engelman 1980 type). It is odd in gamma_hat, smooth, equal to tau up to a relative
+O((gamma_r / gamma_hat)^2) where the material flows, and a steep Newtonian branch of viscosity
+tau(gamma_r) / gamma_r where it is (nearly) at rest (plugs, unsheared bands). ``gamma_r = None``
+switches it off: the closure is then evaluated at |gamma_hat| and a zero shear rate raises.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from .. import closures
+from ..parameters import ParameterSet
+
+
+def _call(fn, *args, **kw):
+    """Call a closure on float64 arrays; pads size-1 inputs to size 2 and unpads the result.
+
+    Broadcasts the three state inputs to one contiguous shape first. Work-around: the closures'
+    fast path (uncommitted work in closures.py at the time of writing) raised ``TypeError:
+    return arrays must be of ArrayType`` for scalar / size-1 input and for a scalar broadcast
+    against an array.
+    """
+    bc = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args[:3]))
+    shape = bc[0].shape
+    arrs = [np.array(a, dtype=float, copy=True) for a in bc]
+    if int(np.prod(shape)) == 1:
+        padded = [np.full(2, float(a.reshape(-1)[0])) for a in arrs]
+        out = fn(*padded, *args[3:], **kw)
+        if isinstance(out, tuple):
+            return type(out)(*(np.asarray(x)[:1].reshape(shape) for x in out))
+        return np.asarray(out)[:1].reshape(shape)
+    return fn(*arrs, *args[3:], **kw)
+
+
+class LocalState(NamedTuple):
+    """Local state at imposed pressure (scaled units), arrays of one shape."""
+
+    phi: np.ndarray        #: volume fraction from Eq. (10) inverted at (p, gamma_e)
+    tau: np.ndarray        #: regularised shear stress tau_r (odd in gamma_hat)
+    dtau: np.ndarray       #: d tau_r / d gamma_hat at fixed p (analytic, closures' derivatives)
+    eta: np.ndarray        #: stress ratio at gamma_e
+
+
+def local_state(p: np.ndarray, gamma: np.ndarray, bond: float, params: ParameterSet,
+                gamma_reg: float | None) -> LocalState:
+    """Volume fraction, regularised shear stress and its tangent at fixed pressure.
+
+    Parameters
+    ----------
+    p : ndarray
+        Scaled pressure (> 0).
+    gamma : ndarray
+        Scaled shear rate (any sign; the law is odd in it).
+    bond : float
+        Bo*.
+    params : ParameterSet
+        Closure constants.
+    gamma_reg : float or None
+        Regularising rate gamma_r (scaled), or None for none.
+
+    Returns
+    -------
+    LocalState
+    """
+    p = np.asarray(p, dtype=float)
+    g = np.asarray(gamma, dtype=float)
+    p, g = np.broadcast_arrays(p, g)
+    if gamma_reg is None:
+        ge = np.abs(g)
+        if np.any(ge <= 0.0):
+            raise FloatingPointError(
+                "zero shear rate met with the regularisation switched off (gamma_reg=None); "
+                "the stress ratio of a static packing is indeterminate: set gamma_reg > 0")
+    else:
+        ge = np.sqrt(g * g + gamma_reg * gamma_reg)
+    phi = _call(closures.volume_fraction, p, ge, bond, params, check=False)
+    sd = _call(closures.stress_derivatives, phi, ge, bond, params, check=False)
+    pd = _call(closures.pressure_derivatives, phi, ge, bond, params, check=False)
+    eta = np.asarray(sd.eta, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dphi_dg = -np.asarray(pd.dp_dgamma) / np.asarray(pd.dp_dphi)
+        dT = p * (np.asarray(sd.deta_dgamma) + np.asarray(sd.deta_dphi) * dphi_dg)
+    bad = ~np.isfinite(dT)
+    if np.any(bad):
+        # dp/dphi vanishes at phi = phi_c (eps > 1 above, harmonic blend below), where phi(p, g)
+        # has an infinite slope: fall back to a centred difference of tau at fixed p there.
+        h = 1e-6 * ge[bad]
+        tp = _tau_plain(p[bad], ge[bad] + h, bond, params)
+        tm = _tau_plain(p[bad], ge[bad] - h, bond, params)
+        dT = dT.copy()
+        dT[bad] = (tp - tm) / (2.0 * h)
+    T = eta * p
+    if gamma_reg is None:
+        s = np.sign(g)
+        return LocalState(phi, s * T, dT, eta)
+    tau = T * g / ge
+    dtau = dT * (g / ge) ** 2 + T * gamma_reg ** 2 / ge ** 3
+    return LocalState(phi, tau, dtau, eta)
+
+
+def _tau_plain(p, g, bond, params):
+    phi = _call(closures.volume_fraction, p, g, bond, params, check=False)
+    return _call(closures.stress_ratio, phi, g, bond, params, check=False) * p
+
+
+def tau_at_pressure(p, gamma, bond, params, gamma_reg):
+    """Regularised shear stress tau_r at fixed pressure (no derivatives)."""
+    p = np.asarray(p, dtype=float)
+    g = np.asarray(gamma, dtype=float)
+    p, g = np.broadcast_arrays(p, g)
+    ge = np.abs(g) if gamma_reg is None else np.sqrt(g * g + gamma_reg * gamma_reg)
+    T = _tau_plain(p, ge, bond, params)
+    return T * (np.sign(g) if gamma_reg is None else g / ge)
