@@ -153,7 +153,7 @@ def pressure_si(phi: ArrayLike, shear_rate: ArrayLike, bond: ArrayLike, params: 
     ``params.contact`` (N/m Hookean, Pa Hertz)."""
     _, _, _, stress, rate = _scales(d, rho_s, k, params.contact)
     g = np.asarray(shear_rate, dtype=np.float64) / rate
-    out = closures.pressure(phi, g, bond, params) 
+    out = closures.pressure(phi, g, bond, params)
     return out * stress
 
 
