@@ -49,7 +49,8 @@ from ._lammps_lib import INSTALL_HINT, LammpsMissingError, lammps_env, lammps_in
 from .result import ShearResult, code_version, result_from_samples
 from .scene import Scene
 
-__all__ = ["run_lammps", "write_deck", "LammpsMissingError", "LammpsRunError", "PREPARATIONS"]
+__all__ = ["run_lammps", "write_deck", "read_lammps_run", "LammpsMissingError", "LammpsRunError",
+           "PREPARATIONS"]
 
 PREPARATIONS = ("builtin", "lammps")
 
@@ -300,6 +301,52 @@ def run_lammps(
         extra.update(lammps_info())
     except Exception:  # pragma: no cover
         pass
+    return dataclasses.replace(res, extra=extra)
+
+
+def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float) -> ShearResult:
+    """:class:`ShearResult` of a deck that was run by hand (``lmp -in in.lammps``, ``srun ...``).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene the deck was written for (:func:`write_deck`).
+    workdir : path
+        The deck's directory, holding ``timeseries.dat`` and ``profiles.dat`` and ``log.lammps``.
+    average_strain : float
+        Strain at the end of the run over which to average (> 0).
+
+    Notes
+    -----
+    Runs by hand write no contact fabric, so ``z_ext`` and ``z_com`` are nan; the wall time is
+    LAMMPS's loop time from ``log.lammps`` (nan if there is none).
+    """
+    import re
+
+    workdir = Path(workdir)
+    if not average_strain > 0:
+        raise ValueError(f"average_strain must be > 0, got {average_strain}")
+    ts = read_timeseries(workdir / TS_FILE)
+    if ts.size == 0:
+        raise LammpsRunError(f"no samples in {workdir / TS_FILE}")
+    steps = int(ts[-1, 0])
+    loop, ranks = math.nan, 1
+    log = workdir / "log.lammps"
+    if log.exists():
+        loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps",
+                           log.read_text())
+        if loops:
+            loop = float(loops[-1][0])
+            ranks = int(loops[-1][1])
+    run_strain = steps * scene.dt * scene.shear_rate
+    if average_strain > run_strain:
+        raise ValueError(f"average_strain={average_strain} exceeds the strain run ({run_strain:.4g})")
+    transient_steps = int((run_strain - average_strain) * scene.steps_per_strain)
+    status = {"steps": steps, "shear_wall": loop}
+    res = _collect(scene, workdir, status, strain=run_strain, average_strain=average_strain,
+                   transient_steps=transient_steps, wall=loop)
+    extra = dict(res.extra, ranks=ranks, workdir=str(workdir), deck=str(workdir / DECK_FILE),
+                 read_from_files=True)
     return dataclasses.replace(res, extra=extra)
 
 
