@@ -382,11 +382,18 @@ def test_written_deck_runs_with_the_lmp_binary(tmp_path):
 
     sc = Scene(cohesion="vdw", bond=1e-3, **TINY)
     write_deck(sc, tmp_path, shear_steps=200, sample_every=50)
+    assert not (tmp_path / "timeseries.dat").exists()
     out = subprocess.run([str(lib.lmp_path()), "-in", "in.lammps", "-screen", "none"], cwd=tmp_path,
                          env=lib.lammps_env(), capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
     rows = [ln for ln in (tmp_path / "timeseries.dat").read_text().splitlines() if not ln.startswith("#")]
     assert len(rows) == 200 // 50 + 1
+    # and its files read back into the same result type
+    from cohesive_rheology.dem.lammps import read_lammps_run
+
+    res = read_lammps_run(sc, tmp_path, average_strain=100 / sc.steps_per_strain)
+    assert res.engine == "lammps" and res.steps == 200 and res.n_samples == 3
+    assert res.pressure > 0 and res.extra["read_from_files"]
 
 
 def test_bad_inputs_refused_before_work(tmp_path):
