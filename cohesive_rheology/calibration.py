@@ -261,7 +261,7 @@ def load_dataset(paths: str | Path | Iterable[str | Path]):
 
 
 def good_points(df, *, mu: float | None = None, contact: str | None = None,
-                cohesion: str | None = None):
+                cohesion: str | None = None, n_particles: int | None = None):
     """Rows usable in a fit: status ok, homogeneous, finite positive p with finite error.
 
     Parameters
@@ -271,6 +271,9 @@ def good_points(df, *, mu: float | None = None, contact: str | None = None,
     mu, contact, cohesion : optional
         Keep only this friction coefficient / contact law / cohesion model (cohesion ``"none"``
         rows are always kept: they are the Bo* = 0 points of every cohesion model).
+    n_particles : int, optional
+        Keep only runs with this many particles (phi_c shifts with the system size, so a fit
+        should not mix sizes).
 
     Returns
     -------
@@ -310,6 +313,8 @@ def good_points(df, *, mu: float | None = None, contact: str | None = None,
     if cohesion is not None and "cohesion" in d:
         c = d["cohesion"].astype(str)
         drop(~c.isin([cohesion, "none"]), f"cohesion not in ({cohesion}, none)")
+    if n_particles is not None and "n_particles" in d:
+        drop(d["n_particles"].astype(int) != int(n_particles), f"n_particles != {n_particles}")
     if "bond" not in d:
         d["bond"] = 0.0
     out = d[keep].copy()
@@ -987,7 +992,7 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
               steps: Sequence[str] = STEPS, on_missing: str = "raise", min_share: float = 0.8,
               rel_floor: float = 0.02, phi_c_tol: float = 0.005, n_passes: int = 2,
               blend: bool = True, stress_vary: Sequence[str] = STRESS_VARY,
-              fixed: Sequence[str] = ()) -> CalibrationResult:
+              fixed: Sequence[str] = (), n_particles: int | None = None) -> CalibrationResult:
     """Run the Appendix B procedure on a DEM dataset.
 
     Parameters
@@ -1023,6 +1028,8 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
         Constants of Eqs. (14)-(15) fitted in step 5.
     fixed : sequence of str
         Pressure constants to hold at the base values in every step.
+    n_particles : int, optional
+        Use only runs of this system size (see :func:`good_points`).
 
     Returns
     -------
@@ -1040,7 +1047,8 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
     for n in ("phi_c", "chi", "eps", "alpha_qs", "alpha_int"):
         if getattr(base, n) is None:
             raise ValueError(f"base set {base.name!r} lacks {n}: a starting value is needed")
-    good = good_points(df, mu=base.mu, contact=base.contact, cohesion=base.cohesion)
+    good = good_points(df, mu=base.mu, contact=base.contact, cohesion=base.cohesion,
+                       n_particles=n_particles)
     ref = base
     result = None
     for _pass in range(n_passes):
@@ -1080,7 +1088,8 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
             created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             options={"min_share": min_share, "rel_floor": rel_floor, "phi_c_tol": phi_c_tol,
                      "n_passes": n_passes, "blend": blend, "stress_vary": list(stress_vary),
-                     "fixed": list(fixed), "steps": list(steps)})
+                     "fixed": list(fixed), "steps": list(steps),
+                     "n_particles": n_particles})
     assert result is not None
     return result
 

@@ -73,7 +73,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         fit = cal.calibrate(df, base, dataset=dataset, steps=args.steps or cal.STEPS,
                             on_missing="skip" if args.skip_missing else "raise",
                             min_share=args.min_share, n_passes=args.passes,
-                            blend=not args.pure_terms)
+                            blend=not args.pure_terms, n_particles=args.n_particles)
     except cal.CalibrationError as exc:
         print(f"calibration failed: {exc}", file=sys.stderr)
         print("(use --skip-missing to fit what the data allow and keep the base values for "
@@ -133,6 +133,8 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
     c.add_argument("--pure-terms", action="store_true",
                    help="fit the pure regime terms literally as Appendix B (default: through "
                         "the blend)")
+    c.add_argument("--n-particles", type=int, default=None,
+                   help="use only runs with this many particles (phi_c depends on N)")
     c.add_argument("--dataset", default=None, help="dataset name recorded in the provenance")
     c.add_argument("--out", type=Path, default=None, help="write the fit as JSON")
     c.add_argument("--rows", type=Path, default=None,
