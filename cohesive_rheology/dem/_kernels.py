@@ -260,7 +260,25 @@ def compute_forces(
 
     ``update_hist``: advance the tangential springs by ``v_t dt`` (a time step) or only read
     them (a measurement).  ``do_acc``: add the contact virial ``sum r_ij F_ij`` to ``acc[0:9]``.
+    ``force`` and ``torque`` are overwritten.
     """
+    for i in range(pos.shape[0]):
+        force[i, 0] = 0.0
+        force[i, 1] = 0.0
+        force[i, 2] = 0.0
+        torque[i, 0] = 0.0
+        torque[i, 1] = 0.0
+        torque[i, 2] = 0.0
+    return _pair_forces(pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt,
+                        update_hist, force, torque, acc, do_acc)
+
+
+@njit(cache=True, error_model="numpy")
+def _pair_forces(
+    pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
+    force, torque, acc, do_acc,
+):
+    """:func:`compute_forces` without zeroing ``force`` and ``torque`` first (they are added to)."""
     n = pos.shape[0]
     d = prm[P_DIAM]
     rad = 0.5 * d
@@ -279,13 +297,6 @@ def compute_forces(
         rc = d + s_max
     rc2 = rc * rc
     d6 = d * d * d * d * d * d
-    for i in range(n):
-        force[i, 0] = 0.0
-        force[i, 1] = 0.0
-        force[i, 2] = 0.0
-        torque[i, 0] = 0.0
-        torque[i, 1] = 0.0
-        torque[i, 2] = 0.0
     max_delta = 0.0
     s00 = 0.0
     s01 = 0.0
@@ -441,32 +452,18 @@ def compute_forces(
 
 
 @njit(cache=True, error_model="numpy")
-def _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag):
-    n = vel.shape[0]
-    damp = 1.0
-    if drag > 0.0:
-        damp = 1.0 / (1.0 + drag * half_dt)
-    for i in range(n):
-        vz = vel[i, 2] + half_dt * force[i, 2] * inv_m
-        vel[i, 0] = (vel[i, 0] + half_dt * (force[i, 0] * inv_m - gdot * vz)) * damp
-        vel[i, 1] = (vel[i, 1] + half_dt * force[i, 1] * inv_m) * damp
-        vel[i, 2] = vz * damp
-        omega[i, 0] = (omega[i, 0] + half_dt * torque[i, 0] * inv_i) * damp
-        omega[i, 1] = (omega[i, 1] + half_dt * torque[i, 1] * inv_i) * damp
-        omega[i, 2] = (omega[i, 2] + half_dt * torque[i, 2] * inv_i) * damp
-
-
-@njit(cache=True, error_model="numpy")
 def run_steps(
     pos, vel, omega, force, torque, disp,
     nl_start, nl_j, hist, nb_start, nb_j, nb_hist, head, nxt, stamp,
     L, ncell, r_list, skin, gdot, prm, dt, n_steps, sf, acc, overlap_limit, vel_limit,
+    acc_every,
 ):
     """Integrate ``n_steps`` velocity-Verlet steps of sheared (LE) dynamics.
 
     ``sf`` holds the float state ``[time, offset, time_of_last_build, max_speed,
-    max_displacement_since_build]`` and is
-    updated in place.  The contact virial and kinetic stress of every step are added to ``acc``.
+    max_displacement_since_build, step_counter]`` and is updated in place.  The contact virial
+    and kinetic stress of every ``acc_every``-th step (by the global step counter) are added
+    to ``acc`` (stress is correlated over many steps, so sub-sampling loses nothing).
     The Verlet list is rebuilt when ``2 max|non-affine displacement| + gdot r_list t_since``
     could exceed ``skin`` within the next step.
 
@@ -483,6 +480,9 @@ def run_steps(
     drag = prm[P_DRAG]
     half_dt = 0.5 * dt
     halfL = 0.5 * L
+    damp = 1.0
+    if drag > 0.0:
+        damp = 1.0 / (1.0 + drag * half_dt)
     rebuilds = 0
     max_delta = 0.0
     vmax = sf[3]
@@ -511,9 +511,7 @@ def run_steps(
             sf[2] = sf[0]
             sf[4] = 0.0
             rebuilds += 1
-        # ---- first half kick
-        _kick(vel, omega, force, torque, half_dt, inv_m, inv_i, gdot, drag)
-        # ---- drift (affine streaming + peculiar), LE shift, wrap
+        # ---- first half kick, drift (affine streaming + peculiar), LE shift, wrap; one pass
         off = sf[1] + gdot * L * dt
         off -= L * math.floor(off / L)
         sf[1] = off
@@ -521,9 +519,21 @@ def run_steps(
         vmax2 = 0.0
         md2 = 0.0
         for i in range(n):
-            cx = vel[i, 0]
-            cy = vel[i, 1]
-            cz = vel[i, 2]
+            cz = (vel[i, 2] + half_dt * force[i, 2] * inv_m) * damp
+            cx = (vel[i, 0] + half_dt * (force[i, 0] * inv_m - gdot * cz)) * damp
+            cy = (vel[i, 1] + half_dt * force[i, 1] * inv_m) * damp
+            vel[i, 0] = cx
+            vel[i, 1] = cy
+            vel[i, 2] = cz
+            omega[i, 0] = (omega[i, 0] + half_dt * torque[i, 0] * inv_i) * damp
+            omega[i, 1] = (omega[i, 1] + half_dt * torque[i, 1] * inv_i) * damp
+            omega[i, 2] = (omega[i, 2] + half_dt * torque[i, 2] * inv_i) * damp
+            force[i, 0] = 0.0
+            force[i, 1] = 0.0
+            force[i, 2] = 0.0
+            torque[i, 0] = 0.0
+            torque[i, 1] = 0.0
+            torque[i, 2] = 0.0
             q = cx * cx + cy * cy + cz * cz
             if q > vmax2:
                 vmax2 = q
@@ -569,19 +579,27 @@ def run_steps(
         sf[4] = math.sqrt(md2)
         if not (vmax < vel_limit):
             return VELOCITY_BLOWUP, step, rebuilds, 0, max_delta
-        # ---- forces at the new positions
-        md = compute_forces(
+        # ---- forces at the new positions (stresses accumulated every acc_every-th step)
+        do_acc = int(sf[5]) % acc_every == 0
+        sf[5] += 1.0
+        md = _pair_forces(
             pos, vel, omega, nl_start, nl_j, hist, L, off, gdot, prm, dt, True,
-            force, torque, acc, True,
+            force, torque, acc, do_acc,
         )
         if md > max_delta:
             max_delta = md
         if md > overlap_limit:
             return OVERLAP_BLOWUP, step + 1, rebuilds, 0, max_delta
         # ---- second half kick and kinetic stress
-        damp = 1.0
-        if drag > 0.0:
-            damp = 1.0 / (1.0 + drag * half_dt)
+        if not do_acc:
+            for i in range(n):
+                vel[i, 2] = (vel[i, 2] + half_dt * force[i, 2] * inv_m) * damp
+                vel[i, 0] = (vel[i, 0] + half_dt * (force[i, 0] * inv_m - gdot * vel[i, 2])) * damp
+                vel[i, 1] = (vel[i, 1] + half_dt * force[i, 1] * inv_m) * damp
+                omega[i, 0] = (omega[i, 0] + half_dt * torque[i, 0] * inv_i) * damp
+                omega[i, 1] = (omega[i, 1] + half_dt * torque[i, 1] * inv_i) * damp
+                omega[i, 2] = (omega[i, 2] + half_dt * torque[i, 2] * inv_i) * damp
+            continue
         k00 = 0.0
         k01 = 0.0
         k02 = 0.0

@@ -94,7 +94,8 @@ class DEMState:
     hist : ndarray, shape (capacity, 3)
         Tangential spring (contact history) of each listed pair.
     sf : ndarray, shape (4,)
-        ``[time, LE offset, time of last build, max speed, max displacement since build]``.
+        ``[time, LE offset, time of last build, max speed, max displacement since build,
+        step counter]``.
     L, gdot, r_list, skin, ncell : float/int
         Box edge, shear rate, list range, skin, cells per edge.
     steps : int
@@ -236,7 +237,7 @@ def _new_state(scene: Scene, pos: np.ndarray, L: float, gdot: float, skin: float
         scene=scene, pos=pos, vel=np.zeros((n, 3)), omega=np.zeros((n, 3)),
         force=np.zeros((n, 3)), torque=np.zeros((n, 3)), disp=np.zeros((n, 3)),
         nl_start=np.zeros(n + 1, np.int64), nl_j=np.zeros(cap, np.int64),
-        hist=np.zeros((cap, 3)), sf=np.zeros(5), L=L, gdot=gdot, r_list=r_list, skin=skin,
+        hist=np.zeros((cap, 3)), sf=np.zeros(6), L=L, gdot=gdot, r_list=r_list, skin=skin,
         ncell=ncell,
     )
     st.rebuild()
@@ -273,9 +274,11 @@ def make_state(
     return st
 
 
-def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.ndarray) -> float:
+def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.ndarray,
+            acc_every: int = 1) -> float:
     """Integrate ``n_steps`` steps, growing the pair arrays when needed; returns the largest
-    overlap seen.  Raises :class:`DEMBlowUpError` on instability."""
+    overlap seen.  Stresses are accumulated into ``acc`` every ``acc_every``-th step.
+    Raises :class:`DEMBlowUpError` on instability."""
     state._ensure_scratch()
     s = state.scratch
     done = 0
@@ -287,6 +290,7 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
             state.nl_start, state.nl_j, state.hist, s["nb_start"], s["nb_j"], s["nb_hist"],
             s["head"], s["nxt"], s["stamp"], state.L, state.ncell, state.r_list, state.skin,
             state.gdot, prm, dt, n_steps - done, state.sf, acc, OVERLAP_LIMIT, vel_limit,
+            acc_every,
         )
         done += k
         state.rebuilds += nreb
@@ -436,7 +440,8 @@ def run_builtin(
     resume: bool = True,
     skin: float = DEFAULT_SKIN,
     sample_every: int | None = None,
-    n_samples_target: int = 2000,
+    n_samples_target: int = 1000,
+    acc_every: int = 4,
     _interrupt_at_strain: float | None = None,
 ) -> ShearResult:
     """Run ``scene`` with the built-in engine (see :func:`cohesive_rheology.dem.run`).
@@ -447,7 +452,10 @@ def run_builtin(
         Verlet-list skin in d (default :data:`DEFAULT_SKIN`).
     sample_every : int, optional
         Steps between samples (default: the run split into about ``n_samples_target`` samples,
-        between 10 and 2000 steps each).  Stresses are averaged over every step of the interval.
+        between 20 and 2000 steps each).
+    acc_every : int
+        Stresses of Eq. (5) are averaged over every ``acc_every``-th step of each sampling
+        interval (default 4: the stress is correlated over a collision time, ~50 steps).
     _interrupt_at_strain : float, optional
         Test hook: write a checkpoint and raise :class:`RunInterrupted` once this strain is passed.
     """
@@ -462,9 +470,12 @@ def run_builtin(
     dt = scene.dt
     steps_total = int(math.ceil(limit * scene.steps_per_strain))
     if sample_every is None:
-        sample_every = int(min(2000, max(10, steps_total // n_samples_target)))
+        sample_every = int(min(2000, max(20, steps_total // n_samples_target)))
     if sample_every < 1:
         raise ValueError(f"sample_every must be >= 1, got {sample_every}")
+    if acc_every < 1:
+        raise ValueError(f"acc_every must be >= 1, got {acc_every}")
+    acc_every = min(acc_every, sample_every)
     nbins = obs.n_profile_bins(scene.box_length)
     prm = kernel_params(scene)
 
@@ -505,7 +516,7 @@ def run_builtin(
             nstep = max(1, min(sample_every, remaining))
             acc[:] = 0.0
             s_before = state.strain
-            max_delta = max(max_delta, advance(state, prm, dt, nstep, acc))
+            max_delta = max(max_delta, advance(state, prm, dt, nstep, acc, acc_every))
             rows.append(obs.sample(state, acc, nbins))
             if bar is not None:
                 bar.update(state.strain - s_before)
@@ -547,6 +558,7 @@ def run_builtin(
         "n_pairs": state.n_pairs,
         "skin": state.skin,
         "sample_every": sample_every,
+        "acc_every": acc_every,
         "dt": dt,
         "max_overlap": max_delta,
         "stop_reason": stop_reason,
