@@ -115,6 +115,8 @@ __all__ = [
     "fitted_parameter_set",
     "parameter_rows",
     "comparison_table_markdown",
+    "comparison_table_multi",
+    "write_parameter_rows",
 ]
 
 #: The steps of :func:`calibrate`, in the order of Appendix B.
@@ -1193,6 +1195,42 @@ def write_parameter_rows(rows: Sequence[Mapping[str, str]], path: str | Path) ->
         for r in rows:
             w.writerow(r)
     return path
+
+
+def comparison_table_multi(fits: Mapping[str, CalibrationResult | str | Path],
+                           reference: ParameterSet) -> str:
+    """Markdown table of several fits (e.g. two system sizes) against the reference (Table I).
+
+    For each fit a column "value ± error" and a column "difference / combined error".
+    """
+    res = {k: _as_result(v) for k, v in fits.items()}
+    head = "| constant | " + " | ".join(f"{k} | {k}: diff / err" for k in res) + " | Table I |"
+    lines = [head, "|" + "---|" * (2 + 2 * len(res))]
+    names = [n for n in MODEL_CONSTANTS if any(n in r.fitted for r in res.values())]
+    for n in names:
+        rv = getattr(reference, n)
+        re_ = reference.uncertainties.get(n)
+        cells = []
+        for r in res.values():
+            if n not in r.fitted:
+                cells += ["-", "-"]
+                continue
+            v, e, _ = r.fitted[n]
+            val, unc = _fmt(v, e)
+            cells.append(f"{val} ± {unc}" if unc else val)
+            if rv is None:
+                cells.append("-")
+            else:
+                comb = math.sqrt((e or 0.0) ** 2 + (re_ or 0.0) ** 2)
+                cells.append(f"{(v - rv) / comb:+.1f}" + ("" if re_ else "*") if comb > 0
+                             else "-")
+        ref_s = ("missing (illegible)" if rv is None else
+                 (f"{rv:g} ± {re_:g}" if re_ else f"{rv:g}"))
+        lines.append(f"| `{n}` | " + " | ".join(cells) + f" | {ref_s} |")
+    lines.append("")
+    lines.append("\\* Table I prints no uncertainty for this constant: difference in units of "
+                 "our standard error alone.")
+    return "\n".join(lines)
 
 
 def comparison_table_markdown(fit_file_or_result: CalibrationResult | str | Path,

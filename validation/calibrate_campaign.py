@@ -5,7 +5,10 @@
 
 Inputs: every ``data/dem/*.csv`` (sweep output, good rows only).
 Outputs:
-* ``data/fits/hookean-vdw-mu0.1.json`` -- the fit (values, errors, correlations, selections);
+* ``data/fits/hookean-vdw-mu0.1-N<N>.json`` -- the free fit of each system size N (values,
+  errors, correlations, selections);
+* ``data/fits/hookean-vdw-mu0.1-tableI-completion.json`` -- alpha_inert and alpha_coh2 fitted
+  with the other Table I constants held;
 * ``data/fits/hookean-vdw-mu0.1-rows.csv`` -- rows for cohesive_rheology/data/parameter_sets.csv;
 * ``docs/calibration.md`` -- the workflow, the dataset and its CPU cost, ours vs Table I.
 """
@@ -29,8 +32,15 @@ import cohesive_rheology as cr  # noqa: E402
 from cohesive_rheology import calibration as cal  # noqa: E402
 from cohesive_rheology import sweep as sw  # noqa: E402
 
-FIT = ROOT / "data" / "fits" / "hookean-vdw-mu0.1.json"
-ROWS = ROOT / "data" / "fits" / "hookean-vdw-mu0.1-rows.csv"
+FITS = ROOT / "data" / "fits"
+#: free fit of each system size: data/fits/hookean-vdw-mu0.1-N<N>.json
+def fit_path(n: int) -> Path:
+    return FITS / f"hookean-vdw-mu0.1-N{n}.json"
+#: Table I completed: alpha_inert and alpha_coh2 fitted with every other Table I constant held
+COMPLETION = FITS / "hookean-vdw-mu0.1-tableI-completion.json"
+ROWS = FITS / "hookean-vdw-mu0.1-rows.csv"
+#: the constants Table I prints (held in the completion fit)
+TABLE_I_HELD = ("phi_c", "chi", "eps", "alpha_qs", "alpha_int", "phi_a", "alpha_coh1")
 DOC = ROOT / "docs" / "calibration.md"
 
 #: Steps (dt = t_c / 50) per unit strain at gamma_hat, Hookean, e = 0.7: 1 / (gamma_hat dt).
@@ -94,12 +104,26 @@ def main() -> int:
     files, df = dataset()
     rel = [str(Path(f).relative_to(ROOT)) for f in files]
     base = cr.parameter_set("hookean-vdw", 0.1)
-    fit = cal.calibrate(df, base, dataset=" + ".join(rel), on_missing="skip")
-    print(fit.summary())
-    fit.save(FIT)
-    cal.write_parameter_rows(cal.parameter_rows(fit, base), ROWS)
-    print(f"wrote {FIT} and {ROWS}")
-
+    sizes = sorted(int(n) for n in set(df["n_particles"]))
+    free: dict[int, cal.CalibrationResult] = {}
+    for n in sizes:
+        files_n = sorted(set(df.loc[df["n_particles"] == n, "source_file"]))
+        name = " + ".join(str(Path(f).relative_to(ROOT)) for f in files_n)
+        fit = cal.calibrate(df, base, dataset=name, on_missing="skip", n_particles=n)
+        print(f"--- N = {n}"); print(fit.summary())
+        fit.save(fit_path(n))
+        free[n] = fit
+    # the completion of Table I: the largest N whose inertial step worked
+    n_c = max((n for n in sizes if "inertial" in free[n].steps), default=sizes[-1])
+    files_c = sorted(set(df.loc[df["n_particles"] == n_c, "source_file"]))
+    name_c = " + ".join(str(Path(f).relative_to(ROOT)) for f in files_c)
+    comp = cal.calibrate(df, base, dataset=name_c, on_missing="skip", n_particles=n_c,
+                         steps=("inertial", "critical"), fixed=TABLE_I_HELD)
+    print("--- Table I completion"); print(comp.summary())
+    comp.save(COMPLETION)
+    cal.write_parameter_rows(cal.parameter_rows(comp, base), ROWS)
+    print(f"wrote {FITS}/*.json and {ROWS}")
+    fit = free[sizes[0]]
     costs, tot = cost_table(df)
     paper_ps, paper_desc = paper_campaign_particle_steps()
     rate = tot["ps"] / tot["cpu"] if tot["cpu"] else math.nan
@@ -160,19 +184,32 @@ def main() -> int:
           "Table I.", "",
           "Failed runs (recorded, excluded from every fit):", "",
           failures_table(df), "",
-          f"Rows excluded by `good_points`: {fit.excluded or 'none'}.", "",
+          "Rows excluded by `good_points`: "
+          + "; ".join(f"N = {n}: {free[n].excluded or 'none'}" for n in sizes) + ".", "",
           "## Ours against Table I (mu = 0.1)", "",
-          "Difference in units of the combined standard error sqrt(e_ours^2 + e_TableI^2); "
-          "Table I prints uncertainties only for phi_c, chi, eps and phi_a, so elsewhere the "
-          "difference is in units of our error alone.", "",
-          cal.comparison_table_markdown(fit, base), ""]
-    if fit.skipped:
-        md += ["Steps the data could not constrain (base values kept):", ""]
-        md += [f"- **{s}**: {why}" for s, why in fit.skipped.items()]
-        md.append("")
+          "Free fits (every constant of the steps fitted) for each system size, against "
+          "Table I.  Differences in units of the combined standard error "
+          "sqrt(e_ours^2 + e_TableI^2); Table I prints uncertainties only for phi_c, chi, eps "
+          "and phi_a.", "",
+          cal.comparison_table_multi({f"N = {n}": free[n] for n in sizes}, base), "",
+          "### Table I completed", "",
+          f"The two constants the transcription lost, fitted on the N = {n_c} runs with every "
+          f"other Table I constant held ({', '.join(TABLE_I_HELD)} at their Table I values), "
+          "so that they are consistent with the rest of the set; these are the rows in "
+          f"`{ROWS.relative_to(ROOT)}`:", "",
+          cal.comparison_table_markdown(comp, base), ""]
+    for n in sizes:
+        if free[n].skipped:
+            md += [f"Steps the N = {n} data could not constrain (base values kept):", ""]
+            md += [f"- **{k}**: {why}" for k, why in free[n].skipped.items()]
+            md.append("")
+    if comp.skipped:
+        md += ["Completion steps skipped:", ""] + [f"- **{k}**: {why}" for k, why in
+                                                   comp.skipped.items()] + [""]
     md += ["## Step details", ""]
-    for s, st in fit.steps.items():
-        md.append(f"- **{st.label}**: {st.n_points} points; selection: {st.selection}; "
+    for s, st in [(f"N={n} {k}", v) for n in sizes for k, v in free[n].steps.items()] + \
+            [(f"completion {k}", v) for k, v in comp.steps.items()]:
+        md.append(f"- **{s}, {st.label}**: {st.n_points} points; selection: {st.selection}; "
                   f"reduced chi-square {st.redchi:.3g}.")
         cor = [f"{a}/{b} {v:+.2f}" for a, d in st.correl.items() for b, v in d.items() if a < b]
         if cor:
@@ -184,7 +221,8 @@ def main() -> int:
            "data/dem/<files>, <step>\") that complete the Hookean + vdW set in "
            "`cohesive_rheology/data/parameter_sets.csv`; until they are merged, "
            "`cohesive_rheology.calibration.fitted_parameter_set(\"data/fits/"
-           "hookean-vdw-mu0.1.json\")` gives the complete set.", "",
+           "hookean-vdw-mu0.1-tableI-completion.json\")` gives the complete set (Table I plus "
+           "the two fitted constants).", "",
            "## Figures", "",
            "`python validation/fig_all.py` (or each `validation/fig*.py`) redraws Figs. 1, 3, 6, "
            "7, 9, 10, 11 and 12 of the paper into `docs/figures/` with our DEM points and the "

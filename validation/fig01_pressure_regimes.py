@@ -32,8 +32,8 @@ def main():
                            note, col[phi])
         ax.set_xscale("log"); ax.set_yscale("log")
         ax.set_xlabel(r"$\hat\gamma$"); ax.set_ylim(1e-8, 1e-1)
-        fc.title(ax, f"Bo* = {bo:g}; solid: fitted, dashed: {note}", len(sub))
-        ax.legend(fontsize=6, ncol=2)
+        fc.title(ax, f"Bo* = {bo:g}, N = 500", len(sub))
+        fc.style_legend(ax, note, ncol=2)
     axes[0].set_ylabel("p d / k")
     fc.save(fig, "fig01_pressure_regimes.png")
 

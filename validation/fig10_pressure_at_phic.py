@@ -27,8 +27,8 @@ def main():
         ax.axvline(0.1 * np.sqrt(bo), color=col[bo], lw=0.5, ls=":") if bo > 0 else None
     ax.set_xscale("log"); ax.set_yscale("log")
     ax.set_xlabel(r"$\hat\gamma$ (dotted: $\alpha_4\sqrt{Bo^*}$)"); ax.set_ylabel("p d/k")
-    ax.legend(fontsize=6, ncol=2)
-    fc.title(ax, f"Fig. 10: phi = 0.614, mu = 0.1; solid fitted, dashed {note}", len(sub))
+    fc.style_legend(ax, note, ncol=2)
+    fc.title(ax, f"Fig. 10: phi = 0.614, mu = 0.1, N = 500", len(sub))
     fc.save(fig, "fig10_pressure_at_phic.png")
 
 

@@ -27,8 +27,8 @@ def main():
             fc.model_lines(ax, lambda x, ps: cr.stress_ratio(phi, x, bo, ps), g, fitted, table,
                            note, col[phi])
         ax.set_xscale("log"); ax.set_xlabel(r"$\hat\gamma$"); ax.set_ylim(0, 1.5)
-        fc.title(ax, f"Bo* = {bo:g}; solid fitted, dashed {note}", len(sub))
-        ax.legend(fontsize=6, ncol=2)
+        fc.title(ax, f"Bo* = {bo:g}, N = 500", len(sub))
+        fc.style_legend(ax, note, ncol=2)
     axes[0].set_ylabel(r"$\eta = \tau/p$")
     fc.save(fig, "fig11_stress_ratio.png")
 

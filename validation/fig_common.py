@@ -3,9 +3,11 @@
 Every figure shows our DEM points (``data/dem/*.csv``, good rows only: status ok and homogeneous,
 error bars = block-averaging standard errors) and model lines from two parameter sets:
 
-* **fitted**: our calibration (``data/fits/hookean-vdw-mu0.1.json``), solid lines;
+* **fitted**: our free calibration of the N = 500 campaign
+  (``data/fits/hookean-vdw-mu0.1-N500.json``), solid lines;
 * **Table I**: the paper's constants, dashed; the transcription lost alpha_inert and alpha_coh2,
-  so those two are taken from our fit, and the legend says so.
+  so those two come from the completion fit (``...-tableI-completion.json``: fitted with every
+  other Table I constant held), and the legend says so.
 
 A figure for which no DEM rows exist yet draws the model lines only and says so in its title.
 """
@@ -30,20 +32,24 @@ import cohesive_rheology as cr  # noqa: E402
 from cohesive_rheology import calibration as cal  # noqa: E402
 
 FIG_DIR = ROOT / "docs" / "figures"
-FIT_FILE = ROOT / "data" / "fits" / "hookean-vdw-mu0.1.json"
+#: the free fit drawn as "fitted" (N = 500: the complete campaign)
+N_MAIN = 500
+FIT_FILE = ROOT / "data" / "fits" / f"hookean-vdw-mu0.1-N{N_MAIN}.json"
+#: Table I with alpha_inert and alpha_coh2 fitted, the other constants held
+COMPLETION_FILE = ROOT / "data" / "fits" / "hookean-vdw-mu0.1-tableI-completion.json"
 DATA_GLOB = str(ROOT / "data" / "dem" / "*.csv")
 PHI_LIST = (0.52, 0.55, 0.57, 0.58, 0.59, 0.60, 0.605, 0.614, 0.62, 0.63, 0.64)
 
 
-def dataset():
-    """All good rows of mu = 0.1 Hookean runs (empty DataFrame when there are none)."""
+def dataset(n_particles: int | None = N_MAIN):
+    """Good rows of mu = 0.1 Hookean runs of one system size (empty DataFrame if none)."""
     import pandas as pd
 
     files = sorted(f for f in glob.glob(DATA_GLOB) if "dryrun" not in f)
     if not files:
         return pd.DataFrame(columns=["phi", "gamma_hat", "bond", "pressure", "pressure_err"])
     df = cal.load_dataset(files)
-    return cal.good_points(df, mu=0.1, contact="hookean")
+    return cal.good_points(df, mu=0.1, contact="hookean", n_particles=n_particles)
 
 
 def all_rows():
@@ -55,16 +61,18 @@ def all_rows():
 
 
 def parameter_sets():
-    """(fitted, table_i, note): the two line sets and a legend note."""
+    """(fitted, table_i, note): the two line sets and the legend label of the second.
+
+    fitted: our free fit at N = N_MAIN.  table_i: Table I with the two illegible constants from
+    the completion fit (fitted with the other Table I constants held).
+    """
     table = cr.parameter_set("hookean-vdw", 0.1)
-    if FIT_FILE.exists():
-        fitted = cal.fitted_parameter_set(FIT_FILE)
-        fill = {n: getattr(fitted, n) for n in ("alpha_inert", "alpha_coh2")
-                if getattr(table, n) is None and getattr(fitted, n) is not None}
-        table = dataclasses.replace(table, **fill)
-        note = "Table I" + (f" (+ our {', '.join(fill)})" if fill else "")
-        return fitted, table, note
-    return None, table, "Table I"
+    fitted = cal.fitted_parameter_set(FIT_FILE) if FIT_FILE.exists() else None
+    note = "Table I"
+    if COMPLETION_FILE.exists():
+        table = cal.fitted_parameter_set(COMPLETION_FILE)
+        note = "Table I (+ fitted alpha_inert, alpha_coh2)"
+    return fitted, table, note
 
 
 def has_all(ps, names) -> bool:
@@ -106,7 +114,10 @@ def save(fig, name: str) -> Path:
 
 
 def model_lines(ax, fn, xs, fitted, table, note, color, label=None):
-    """Draw fn(x, ps) for the fitted (solid) and Table I (dashed) sets where they are complete."""
+    """Draw fn(x, ps) for the fitted (solid) and Table I (dashed) sets where they are complete.
+
+    The lines carry no legend label (see :func:`style_legend`) unless ``label`` is given.
+    """
     for ps, ls, lab in ((fitted, "-", "fitted"), (table, "--", note)):
         if ps is None:
             continue
@@ -114,5 +125,15 @@ def model_lines(ax, fn, xs, fitted, table, note, color, label=None):
             y = fn(xs, ps)
         except cr.MissingParameterError:
             continue
-        ax.plot(xs, y, ls=ls, color=color, lw=1.2,
-                label=(f"{label}, {lab}" if label else lab))
+        ax.plot(xs, y, ls=ls, color=color, lw=1.2, label=(f"{label}, {lab}" if label else None))
+
+
+def style_legend(ax, note, **kw):
+    """Legend with the data labels plus one entry per line style."""
+    from matplotlib.lines import Line2D
+
+    h, lab = ax.get_legend_handles_labels()
+    h += [Line2D([], [], color="k", ls="-"), Line2D([], [], color="k", ls="--")]
+    lab += ["model, fitted (N = 500)", f"model, {note}"]
+    kw.setdefault("fontsize", 6)
+    ax.legend(h, lab, **kw)
