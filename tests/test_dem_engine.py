@@ -109,3 +109,21 @@ def test_blow_up_is_reported_with_advice():
     sc = Scene(phi=0.64, gamma_hat=1e-2, n_particles=200, dt_fraction=0.5)
     with pytest.raises(DEMBlowUpError, match="dt_fraction"):
         run(sc, strain=0.5, average_strain=0.2, progress=False)
+
+
+def test_memory_grows_linearly():
+    # cell list + Verlet list: state bytes per particle independent of N (100 000 fit in ~0.1 GB)
+    from cohesive_rheology.dem.engine import make_state
+
+    per = []
+    for n in (2000, 16000):
+        sc = Scene(phi=0.5, gamma_hat=1e-3, n_particles=n, cohesion="vdw", bond=1e-4)
+        m = int(np.ceil(n ** (1 / 3)))
+        g = (np.arange(m) + 0.5) * sc.box_length / m
+        pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T[:n].copy()
+        st = make_state(sc, pos)
+        arrays = [st.pos, st.vel, st.omega, st.force, st.torque, st.disp, st.nl_start, st.nl_j,
+                  st.hist, *st.scratch.values()]
+        per.append(sum(a.nbytes for a in arrays) / n)
+    assert per[1] == pytest.approx(per[0], rel=0.1)
+    assert per[1] < 1500  # bytes per particle
