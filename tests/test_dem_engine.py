@@ -127,3 +127,13 @@ def test_memory_grows_linearly():
         per.append(sum(a.nbytes for a in arrays) / n)
     assert per[1] == pytest.approx(per[0], rel=0.1)
     assert per[1] < 1500  # bytes per particle
+
+
+def test_short_last_chunk_gives_finite_averages():
+    # stresses are accumulated every acc_every-th step; a last chunk shorter than that must not
+    # leave an empty (nan) sample in the series
+    sc = Scene(phi=0.55, gamma_hat=1e-2, n_particles=100, seed=2)
+    for strain in (0.1, 0.1013, 0.1029):
+        r = run(sc, strain=strain, average_strain=0.05, progress=False, sample_every=7, acc_every=4)
+        assert np.isfinite(r.pressure) and np.isfinite(r.pressure_err)
+        assert np.all(np.isfinite(r.stress))

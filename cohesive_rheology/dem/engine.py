@@ -517,10 +517,11 @@ def run_builtin(
             acc[:] = 0.0
             s_before = state.strain
             max_delta = max(max_delta, advance(state, prm, dt, nstep, acc, acc_every))
-            rows.append(obs.sample(state, acc, nbins))
+            if acc[18] > 0:  # a short last chunk may hold no accumulated step
+                rows.append(obs.sample(state, acc, nbins))
             if bar is not None:
                 bar.update(state.strain - s_before)
-                if len(rows) % 20 == 0:
+                if rows and len(rows) % 20 == 0:
                     st = rows[-1]["stress"]
                     p = np.trace(st) / 3.0
                     bar.set_postfix_str(f"p={p:.3g} eta={-st[0, 2] / p if p else float('nan'):.3f}")
