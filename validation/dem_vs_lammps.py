@@ -54,6 +54,9 @@ SCENES: dict[str, tuple[dict, float, float, float]] = {
     "cohesive_rognon": (dict(phi=0.58, gamma_hat=1e-3, cohesion="rognon", bond=2e-3), 4.0, 1.5, 10.0),
     "hertz": (dict(phi=0.60, gamma_hat=1e-3, contact="hertz"), 4.0, 1.0, 10.0),
     "hertz_vdw": (dict(phi=0.58, gamma_hat=1e-3, contact="hertz", cohesion="vdw", bond=1e-3), 4.0, 1.5, 10.0),
+    # the quasistatic state above phi_c fluctuates over strains of order 1 (p wanders by 10 %
+    # between windows of 0.25 strain), so the 3-strain run above under-resolves it: a long one
+    "quasistatic_long": (dict(phi=0.63, gamma_hat=5e-4), 12.0, 2.0, 12.0),
 }
 ENGINES = ("builtin", "lammps")
 COMMON = dict(mu=0.1, n_particles=2000, seed=11)
