@@ -194,3 +194,16 @@ def test_real_engine_tiny_scene(tmp_path):
     assert rep.ran == 1, rep.failures
     assert df.loc[0, "engine"] == "builtin" and df.loc[0, "steps"] > 0
     assert df.loc[0, "status"] in ("ok", "failed")
+
+
+def test_dask_scheduler(tmp_path):
+    """The same sweep on a dask.distributed cluster given by its scheduler address."""
+    distributed = pytest.importorskip("distributed")
+    s = sw.load_sweep(write_toml(tmp_path))
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster:
+        rep = sw.run_sweep(s, scheduler=cluster.scheduler_address, runner=model_runner,
+                           progress=False)
+    assert rep.ok == 5
+    df = sw.read_results(s.output)
+    assert df["key"].is_unique and len(df) == 5

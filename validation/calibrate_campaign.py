@@ -104,7 +104,7 @@ def main() -> int:
     files, df = dataset()
     rel = [str(Path(f).relative_to(ROOT)) for f in files]
     base = cr.parameter_set("hookean-vdw", 0.1)
-    sizes = sorted(int(n) for n in set(df["n_particles"]))
+    sizes = sorted(int(n) for n in set(df.loc[np.isclose(df["mu"], 0.1), "n_particles"]))
     free: dict[int, cal.CalibrationResult] = {}
     for n in sizes:
         files_n = sorted(set(df.loc[df["n_particles"] == n, "source_file"]))
@@ -113,8 +113,9 @@ def main() -> int:
         print(f"--- N = {n}"); print(fit.summary())
         fit.save(fit_path(n))
         free[n] = fit
-    # the completion of Table I: the largest N whose inertial step worked
-    n_c = max((n for n in sizes if "inertial" in free[n].steps), default=sizes[-1])
+    # the completion of Table I: the largest N whose inertial and critical steps both worked
+    n_c = max((n for n in sizes if {"inertial", "critical"} <= set(free[n].steps)),
+              default=sizes[0])
     files_c = sorted(set(df.loc[df["n_particles"] == n_c, "source_file"]))
     name_c = " + ".join(str(Path(f).relative_to(ROOT)) for f in files_c)
     comp = cal.calibrate(df, base, dataset=name_c, on_missing="skip", n_particles=n_c,
@@ -123,7 +124,18 @@ def main() -> int:
     comp.save(COMPLETION)
     cal.write_parameter_rows(cal.parameter_rows(comp, base), ROWS)
     print(f"wrote {FITS}/*.json and {ROWS}")
-    fit = free[sizes[0]]
+    # phi_c(mu): the inertial step at the other friction coefficients
+    by_mu: dict[float, cal.CalibrationResult] = {}
+    for mu in (0.3, 0.5):
+        sub = df[np.isclose(df["mu"], mu)]
+        if not len(sub):
+            continue
+        files_m = sorted(set(sub["source_file"]))
+        by_mu[mu] = cal.calibrate(
+            sub, cr.parameter_set("hookean-vdw", mu), on_missing="skip", steps=("inertial",),
+            dataset=" + ".join(str(Path(f).relative_to(ROOT)) for f in files_m))
+        print(f"--- mu = {mu}"); print(by_mu[mu].summary())
+        by_mu[mu].save(FITS / f"hookean-vdw-mu{mu:g}-N500.json")
     costs, tot = cost_table(df)
     paper_ps, paper_desc = paper_campaign_particle_steps()
     rate = tot["ps"] / tot["cpu"] if tot["cpu"] else math.nan
@@ -194,7 +206,9 @@ def main() -> int:
           "## Dataset", "",
           f"Files: {', '.join(f'`{r}`' for r in rel)} (the sweep definitions are the `.toml` "
           "files beside them).  Hookean contact, e = 0.7, k_t/k_n = 2/7, dt = t_c/50, "
-          "theta = 4e-5, s_max = d/4, N = 500, built-in engine.", "",
+          "theta = 4e-5, s_max = d/4, built-in engine, N = "
+          + " and ".join(str(n) for n in sorted(set(int(x) for x in df["n_particles"])))
+          + ".", "",
           costs, "",
           f"CPU time of the dataset: **{tot['cpu']:.0f} CPU s ({tot['cpu'] / 3600:.2f} CPU h)** "
           f"for {tot['ps']:.3g} particle-steps ({rate:.3g} particle-steps per CPU second, one "
@@ -204,7 +218,8 @@ def main() -> int:
           f"unit strain.  A notional version of the paper's campaign ({paper_desc}) is "
           f"{paper_ps:.3g} particle-steps, i.e. about **{paper_cpu_h:.3g} CPU hours** at our "
           f"rate ({paper_cpu_h / max(tot['cpu'] / 3600, 1e-9):.3g} times this dataset); the "
-          "runs at gamma_hat = 3.2e-6 alone are 70 % of it.  That is why the cohesive points "
+          "runs at gamma_hat = 3.2e-6 alone are "
+          f"{100 / sum(10 ** (-k / 2) for k in range(11)):.0f} % of it.  That is why the cohesive points "
           "here use Bo* = 1e-3..1e-2: the cohesive transition sits at gamma_hat ~ alpha_4 "
           "sqrt(Bo*) = 3e-3..1e-2, so the rate-independent plateau is reached at gamma_hat "
           "3e-4..1e-3 (30 to 100 times fewer steps per strain than the paper's 3.2e-6).  The "
@@ -231,6 +246,24 @@ def main() -> int:
           "so that they are consistent with the rest of the set; these are the rows in "
           f"`{ROWS.relative_to(ROOT)}`:", "",
           cal.comparison_table_markdown(comp, base), ""]
+    if by_mu:
+        md += ["### phi_c(mu)", "",
+               "Inertial step (Eq. 9) at the other friction coefficients, N = 500:", "",
+               "| mu | phi_c ours | phi_c Table I | chi ours | chi Table I | alpha_inert ours | "
+               "points |", "|---|---|---|---|---|---|---|"]
+        allm = {0.1: free[sizes[0]], **by_mu}
+        for mu, f in allm.items():
+            t = cr.parameter_set("hookean-vdw", mu)
+            if "inertial" not in f.steps:
+                md.append(f"| {mu:g} | skipped: {f.skipped.get('inertial', '')[:80]} | | | | | |")
+                continue
+            st = f.steps["inertial"]
+            v = {k: cal._fmt(st.values[k], st.stderr[k]) for k in st.varied}
+            md.append(f"| {mu:g} | {v['phi_c'][0]} ± {v['phi_c'][1]} | {t.phi_c:g} ± "
+                      f"{t.uncertainties.get('phi_c', 0):g} | {v['chi'][0]} ± {v['chi'][1]} | "
+                      f"{t.chi:g} ± {t.uncertainties.get('chi', 0):g} | {v['alpha_inert'][0]} ± "
+                      f"{v['alpha_inert'][1]} | {st.n_points} |")
+        md.append("")
     for n in sizes:
         if free[n].skipped:
             md += [f"Steps the N = {n} data could not constrain (base values kept):", ""]
