@@ -26,7 +26,9 @@ try:
     lib.load_lammps()
 except lib.LammpsMissingError:  # pragma: no cover - depends on the environment
     lammps_ok = False
-needs_lammps = pytest.mark.skipif(not lammps_ok, reason='needs pip install "cohesive-rheology[lammps]"')
+needs_lammps = pytest.mark.skipif(
+    not lammps_ok, reason='needs pip install "cohesive-rheology[lammps]"'
+)
 
 BIG = dict(n_particles=2000, phi=0.3)  # any valid scene; the small systems get their own box
 
@@ -40,7 +42,7 @@ def lammps_instance():
 def lammps_few(scene: Scene, pos, vel, omega=None, L: float = 8.0, steps: int = 0, tmp_path=None):
     """Particles in a periodic cube of edge L with the deck's pair commands; returns the lammps
     instance after ``run steps`` (the caller closes it)."""
-    from cohesive_rheology.dem._lammps_deck import TABLE_FILE, pair_commands
+    from cohesive_rheology.dem._lammps_deck import TABLE_FILE
     from cohesive_rheology.dem._lammps_table import make_vdw_table
 
     table = None
@@ -74,10 +76,14 @@ create_box 1 box
         lmp.command(f"group g{i} id {i + 1}")
         lmp.command(f"velocity g{i} set {v[0]:.17g} {v[1]:.17g} {v[2]:.17g} units box")
         if omega is not None:
-            lmp.command(f"set atom {i + 1} omega {omega[i][0]:.17g} {omega[i][1]:.17g} {omega[i][2]:.17g}")
+            lmp.command(
+                f"set atom {i + 1} omega {omega[i][0]:.17g} {omega[i][1]:.17g} {omega[i][2]:.17g}"
+            )
     lmp.commands_list(pair_commands(scene, table=table))
-    lmp.commands_string(f"timestep {scene.dt:.17g}\nneighbor 0.3 bin\nneigh_modify delay 0 every 1\n"
-                        "fix 1 all nve/sphere")
+    lmp.commands_string(
+        f"timestep {scene.dt:.17g}\nneighbor 0.3 bin\nneigh_modify delay 0 every 1\n"
+        "fix 1 all nve/sphere"
+    )
     lmp.command(f"run {steps}")
 
 
@@ -93,7 +99,12 @@ def lammps_collision(scene: Scene, v_impact: float, b: float = 0.0, tmp_path=Non
     returns velocities and spins after it (sorted by id) and the lammps steps run."""
     L = 8.0
     gap = 0.05
-    pos = np.array([[L / 2 - 0.5 - gap / 2, L / 2, L / 2 - b / 2], [L / 2 + 0.5 + gap / 2, L / 2, L / 2 + b / 2]])
+    pos = np.array(
+        [
+            [L / 2 - 0.5 - gap / 2, L / 2, L / 2 - b / 2],
+            [L / 2 + 0.5 + gap / 2, L / 2, L / 2 + b / 2],
+        ]
+    )
     vel = np.array([[v_impact / 2, 0, 0], [-v_impact / 2, 0, 0]])
     t_total = gap / v_impact + 3 * scene.t_c * (1 + 1 / max(v_impact, 1e-3) ** 0.2)
     steps = int(t_total / scene.dt) + 10
@@ -122,10 +133,14 @@ def test_wheel_libraries_found_without_environment():
     assert lib.mpiexec_path().exists()
     info = lib.lammps_info()
     assert info["lammps_version"] >= 20240000 and info["lammps_mpi"]
-    code = ("import os; os.environ.pop('LD_LIBRARY_PATH', None);"
-            "from cohesive_rheology.dem._lammps_lib import load_lammps; load_lammps(); print('ok')")
+    code = (
+        "import os; os.environ.pop('LD_LIBRARY_PATH', None);"
+        "from cohesive_rheology.dem._lammps_lib import load_lammps; load_lammps(); print('ok')"
+    )
     env = {k: v for k, v in lib.lammps_env().items() if k != "LD_LIBRARY_PATH"}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120
+    )
     assert out.stdout.strip() == "ok", out.stderr
 
 
@@ -143,7 +158,9 @@ def test_pair_coefficients_are_the_scene_values():
         assert (kn, kt, gn, gt, mu, damp) == (sc.k_n, sc.k_n * 2 / 7, sc.gamma_n, 0.0, 0.3, 0.0)
         # e = 0.7 (Sec. II)
         w0sq = sc.k_n / sc.m_eff
-        assert math.exp(-gn * math.pi / math.sqrt(4 * w0sq - gn**2)) == pytest.approx(0.7, rel=1e-12)
+        assert math.exp(-gn * math.pi / math.sqrt(4 * w0sq - gn**2)) == pytest.approx(
+            0.7, rel=1e-12
+        )
     ro = Scene(cohesion="rognon", bond=1e-3, gamma_hat=1e-3, **BIG)
     cmds = pair_commands(ro)
     assert "hybrid/overlay" in cmds[0] and cmds[0].split()[-2:] == ["lepton", "1"]
@@ -151,7 +168,9 @@ def test_pair_coefficients_are_the_scene_values():
     expr = cmds[-1].split('"')[1].replace("^", "**")
     for r in (0.999, 0.99, 0.95):
         h = 1e-7
-        f = -(eval(expr.replace("r", f"({r + h})")) - eval(expr.replace("r", f"({r - h})"))) / (2 * h)
+        f = -(eval(expr.replace("r", f"({r + h})")) - eval(expr.replace("r", f"({r - h})"))) / (
+            2 * h
+        )
         assert f == pytest.approx(-math.sqrt(4 * ro.k_n * ro.n_a * (1 - r)), rel=1e-6)
 
 
@@ -159,18 +178,23 @@ def test_vdw_table_accuracy_against_eq3():
     # the issue: force error below 1e-3 relative, in particular near s_min where Eq. (3) is steep
     from cohesive_rheology.dem._lammps_table import make_vdw_table, vdw_force
 
-    for kw in (dict(contact="hookean", bond=5e-4), dict(contact="hertz", bond=1e-3),
-               dict(contact="hookean", bond=1e-2, theta=1e-5, s_max=0.1)):
+    for kw in (
+        dict(contact="hookean", bond=5e-4),
+        dict(contact="hertz", bond=1e-3),
+        dict(contact="hookean", bond=1e-2, theta=1e-5, s_max=0.1),
+    ):
         sc = Scene(cohesion="vdw", gamma_hat=1e-3, **kw, **BIG)
         tab = make_vdw_table(sc)
         assert tab.rel_err < 1e-3
         rng = np.random.default_rng(3)
         s_min = sc.s_min
-        r = np.concatenate([
-            1.0 + s_min * rng.uniform(0.0, 20.0, 20000),  # the steep part and the kink at s_min
-            rng.uniform(tab.near.r_lo, 1.0, 2000),  # overlap: saturated
-            rng.uniform(1.0, tab.far.r[-2], 20000),  # everywhere up to the last cell
-        ])
+        r = np.concatenate(
+            [
+                1.0 + s_min * rng.uniform(0.0, 20.0, 20000),  # the steep part and the kink at s_min
+                rng.uniform(tab.near.r_lo, 1.0, 2000),  # overlap: saturated
+                rng.uniform(1.0, tab.far.r[-2], 20000),  # everywhere up to the last cell
+            ]
+        )
         exact = vdw_force(r, sc)
         assert np.max(np.abs(tab.lookup(r) / exact - 1)) < 1e-3
         # saturated value in overlap and at s < s_min (Eq. (3) at s = s_min)
@@ -204,14 +228,19 @@ def test_vdw_table_as_lammps_reads_it(tmp_path, monkeypatch):
     finally:
         lmp.close()
     lines = (tmp_path / "pw.txt").read_text().splitlines()
-    data = np.array([[float(x) for x in ln.split()] for ln in lines
-                     if ln.strip() and ln.split()[0].isdigit() and len(ln.split()) == 4])
+    data = np.array(
+        [
+            [float(x) for x in ln.split()]
+            for ln in lines
+            if ln.strip() and ln.split()[0].isdigit() and len(ln.split()) == 4
+        ]
+    )
     r, f = data[:, 1], data[:, 3]
     assert r.size == 8002
     assert np.max(np.abs(f / vdw_force(r, sc) - 1)) < 1e-3
 
 
-# ---------------------------------------------------------------------------- same state, same forces
+# ------------------------------------------------------------------ same state, same forces
 def _packing(scene):
     from cohesive_rheology.dem.engine import prepare
 
@@ -219,12 +248,15 @@ def _packing(scene):
 
 
 @needs_lammps
-@pytest.mark.parametrize("kw", [
-    dict(),
-    dict(contact="hertz"),
-    dict(cohesion="vdw", bond=1e-3),
-    dict(cohesion="rognon", bond=1e-3),
-])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(),
+        dict(contact="hertz"),
+        dict(cohesion="vdw", bond=1e-3),
+        dict(cohesion="rognon", bond=1e-3),
+    ],
+)
 def test_forces_and_stress_match_builtin_on_same_configuration(kw, tmp_path, monkeypatch):
     # One instant of the sheared packing (t = 0: linear velocity profile, no spin, no tangential
     # history): per-particle forces and the stress tensor of Eq. (5) from LAMMPS's deck and from
@@ -240,8 +272,24 @@ def test_forces_and_stress_match_builtin_on_same_configuration(kw, tmp_path, mon
     pos = _packing(sc)
     st = make_state(sc, pos)
     acc = np.zeros(K.N_ACC)
-    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
-                     st.gdot, kernel_params(sc), sc.dt, False, st.force, st.torque, acc, True)
+    K.compute_forces(
+        st.pos,
+        st.vel,
+        st.omega,
+        st.nl_start,
+        st.nl_j,
+        st.hist,
+        st.L,
+        st.sf[1],
+        st.gdot,
+        kernel_params(sc),
+        sc.dt,
+        False,
+        st.force,
+        st.torque,
+        acc,
+        True,
+    )
     acc[18] = 1.0
     stress_b = stress_from_accumulator(acc, sc.volume)
     write_deck(sc, tmp_path, shear_steps=0, positions=pos)
@@ -258,7 +306,9 @@ def test_forces_and_stress_match_builtin_on_same_configuration(kw, tmp_path, mon
     finally:
         lmp.close()
     dump = (tmp_path / "forces.dump").read_text().split("ITEM: ATOMS id fx fy fz")[1]
-    f_l = np.array([[float(x) for x in ln.split()[1:]] for ln in dump.strip().splitlines()[:sc.n_particles]])
+    f_l = np.array(
+        [[float(x) for x in ln.split()[1:]] for ln in dump.strip().splitlines()[: sc.n_particles]]
+    )
     from cohesive_rheology.dem._lammps_driver import read_timeseries
 
     p_l = read_timeseries(tmp_path / "timeseries.dat")[0, 1:7]
@@ -324,7 +374,9 @@ def test_vdw_and_rognon_static_forces_in_lammps(tmp_path):
     assert float(vdw_force(np.array(1.0), sc)) == pytest.approx(-1e-3, rel=2e-4)  # ~ Bo* k d
     ro = Scene(cohesion="rognon", bond=2e-3, gamma_hat=1e-3, **BIG)
     for delta in (ro.n_a / ro.k_n, 0.3 * ro.n_a, 3 * ro.n_a):
-        lmp = lammps_few(ro, [[3, 4, 4], [4 - delta, 4, 4]], [[0, 0, 0], [0, 0, 0]], tmp_path=tmp_path)
+        lmp = lammps_few(
+            ro, [[3, 4, 4], [4 - delta, 4, 4]], [[0, 0, 0], [0, 0, 0]], tmp_path=tmp_path
+        )
         f = by_id(lmp, "f")[1, 0]
         lmp.close()
         assert f == pytest.approx(ro.k_n * delta - math.sqrt(4 * ro.k_n * ro.n_a * delta), rel=1e-9)
@@ -354,9 +406,17 @@ def test_short_sheared_run_returns_shear_result(tmp_path):
     assert np.trace(res.stress) / 3 == pytest.approx(res.pressure, rel=1e-12)
     assert res.stress[0, 2] == pytest.approx(-res.shear_stress)  # compression-positive tensor
     deck = (tmp_path / "in.lammps").read_text()
-    for needle in ("gran/hooke/history", "fix shear all deform 1 xz erate", "remap v",
-                   "comm_modify vel yes", "compute tdef all temp/deform", "compute pr all pressure tdef",
-                   "contact/atom", "nve/sphere", "read_data packing.data"):
+    for needle in (
+        "gran/hooke/history",
+        "fix shear all deform 1 xz erate",
+        "remap v",
+        "comm_modify vel yes",
+        "compute tdef all temp/deform",
+        "compute pr all pressure tdef",
+        "contact/atom",
+        "nve/sphere",
+        "read_data packing.data",
+    ):
         assert needle in deck
     assert res.extra["ranks"] == 1 and res.extra["lammps_version"] > 0
     row = res.to_row()
@@ -366,8 +426,15 @@ def test_short_sheared_run_returns_shear_result(tmp_path):
 @needs_lammps
 def test_two_ranks(tmp_path):
     sc = Scene(**TINY)
-    res = run(sc, strain=0.3, average_strain=0.15, engine="lammps", ranks=2, workdir=tmp_path,
-              progress=False)
+    res = run(
+        sc,
+        strain=0.3,
+        average_strain=0.15,
+        engine="lammps",
+        ranks=2,
+        workdir=tmp_path,
+        progress=False,
+    )
     assert res.extra["ranks"] == 2
     assert "2 MPI tasks" in (tmp_path / "log.lammps").read_text()
     assert res.pressure > 0 and res.shear_stress > 0 and res.coordination > 0
@@ -383,10 +450,20 @@ def test_written_deck_runs_with_the_lmp_binary(tmp_path):
     sc = Scene(cohesion="vdw", bond=1e-3, **TINY)
     write_deck(sc, tmp_path, shear_steps=200, sample_every=50)
     assert not (tmp_path / "timeseries.dat").exists()
-    out = subprocess.run([str(lib.lmp_path()), "-in", "in.lammps", "-screen", "none"], cwd=tmp_path,
-                         env=lib.lammps_env(), capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [str(lib.lmp_path()), "-in", "in.lammps", "-screen", "none"],
+        cwd=tmp_path,
+        env=lib.lammps_env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stdout[-2000:] + out.stderr[-2000:]
-    rows = [ln for ln in (tmp_path / "timeseries.dat").read_text().splitlines() if not ln.startswith("#")]
+    rows = [
+        ln
+        for ln in (tmp_path / "timeseries.dat").read_text().splitlines()
+        if not ln.startswith("#")
+    ]
     assert len(rows) == 200 // 50 + 1
     # and its files read back into the same result type
     from cohesive_rheology.dem.lammps import read_lammps_run
@@ -415,9 +492,21 @@ def test_bad_inputs_refused_before_work(tmp_path):
 def test_lammps_preparation_and_target_error(tmp_path):
     # LAMMPS's own insertion + compression, and the early stop on a target relative error
     sc = Scene(**TINY)
-    res = run(sc, strain=0.5, average_strain=0.4, engine="lammps", preparation="lammps",
-              target_rel_err=0.05, max_strain=3.0, workdir=tmp_path, progress=False)
+    res = run(
+        sc,
+        strain=0.5,
+        average_strain=0.4,
+        engine="lammps",
+        preparation="lammps",
+        target_rel_err=0.05,
+        max_strain=3.0,
+        workdir=tmp_path,
+        progress=False,
+    )
     assert res.extra["preparation"] == "lammps"
     assert res.strain <= 3.0 + 1e-6
     if res.extra["stopped_by"] == "target_rel_err":
-        assert res.pressure_err / res.pressure < 0.05 and res.shear_stress_err / res.shear_stress < 0.05
+        assert (
+            res.pressure_err / res.pressure < 0.05
+            and res.shear_stress_err / res.shear_stress < 0.05
+        )

@@ -52,16 +52,22 @@ def _provenance() -> dict:
     from cohesive_rheology.dem.result import code_version
 
     info = lammps_info()
-    return {"code_version": code_version(), "lammps_version": info["lammps_version"],
-            "loadavg_1min": os.getloadavg()[0], "cpu_count": os.cpu_count(),
-            "date_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+    return {
+        "code_version": code_version(),
+        "lammps_version": info["lammps_version"],
+        "loadavg_1min": os.getloadavg()[0],
+        "cpu_count": os.cpu_count(),
+        "date_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+    }
 
 
 def _lammps_loop_rate(workdir: Path) -> float:
     """Particle-steps/s that LAMMPS reports for its shear runs (mean of the 'Performance' lines
     after the preparation, weighted by steps), from log.lammps."""
     txt = (workdir / "log.lammps").read_text()
-    loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", txt)
+    loops = re.findall(
+        r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", txt
+    )
     tot_t = tot_ps = 0.0
     for t, _p, steps, atoms in loops:
         if int(steps) == 0:
@@ -92,7 +98,10 @@ def reference(steps: int) -> list[dict]:
     run(tiny, strain=0.05, average_strain=0.05, progress=False)
     run(tiny.replace(cohesion="none", bond=0.0), strain=0.05, average_strain=0.05, progress=False)
     print(f"reference scene {REFERENCE}, {steps} shear steps each")
-    print(f"{'scene':10s} {'builtin':>14s} {'LAMMPS run()':>14s} {'LAMMPS loop':>14s} {'ratio':>7s} {'ratio(loop)':>11s}")
+    print(
+        f"{'scene':10s} {'builtin':>14s} {'LAMMPS run()':>14s} {'LAMMPS loop':>14s} "
+        f"{'ratio':>7s} {'ratio(loop)':>11s}"
+    )
     rates = {}
     for label, kw in (("none", {}), ("vdw", dict(cohesion="vdw", bond=5e-4))):
         sc = Scene(**REFERENCE, **kw)
@@ -100,17 +109,35 @@ def reference(steps: int) -> list[dict]:
         strain = steps / sc.steps_per_strain
         res_b = run(sc, strain=strain, average_strain=strain / 2, engine="builtin", progress=False)
         wd = WORK / f"reference_{label}"
-        res_l = run(sc, strain=strain, average_strain=strain / 2, engine="lammps", progress=False,
-                    workdir=wd, positions=pos)
+        res_l = run(
+            sc,
+            strain=strain,
+            average_strain=strain / 2,
+            engine="lammps",
+            progress=False,
+            workdir=wd,
+            positions=pos,
+        )
         loop = _lammps_loop_rate(wd)
         rb, rl = res_b.particle_steps_per_s, res_l.particle_steps_per_s
         rates[label] = (rb, rl, loop)
         print(f"{label:10s} {rb:14.4g} {rl:14.4g} {loop:14.4g} {rb / rl:7.2f} {rb / loop:11.2f}")
-        rows.append(dict(scene=label, bond=sc.bond, steps=res_b.steps, n_particles=sc.n_particles,
-                         builtin_particle_steps_per_s=rb, lammps_particle_steps_per_s=rl,
-                         lammps_loop_particle_steps_per_s=loop, ratio_builtin_over_lammps=rb / rl,
-                         ratio_builtin_over_lammps_loop=rb / loop,
-                         builtin_p=res_b.pressure, lammps_p=res_l.pressure, **prov))
+        rows.append(
+            dict(
+                scene=label,
+                bond=sc.bond,
+                steps=res_b.steps,
+                n_particles=sc.n_particles,
+                builtin_particle_steps_per_s=rb,
+                lammps_particle_steps_per_s=rl,
+                lammps_loop_particle_steps_per_s=loop,
+                ratio_builtin_over_lammps=rb / rl,
+                ratio_builtin_over_lammps_loop=rb / loop,
+                builtin_p=res_b.pressure,
+                lammps_p=res_l.pressure,
+                **prov,
+            )
+        )
     cb = rates["none"][0] / rates["vdw"][0]
     cl = rates["none"][1] / rates["vdw"][1]
     print(f"cost with vdW / without: builtin {cb:.2f}x (target <= 1.3x), LAMMPS {cl:.2f}x")
@@ -124,7 +151,9 @@ def reference(steps: int) -> list[dict]:
 
 # ---------------------------------------------------------------------------- part 2
 def _tiled(base_pos: np.ndarray, base_L: float, k: int) -> np.ndarray:
-    shifts = np.array([(i, j, l) for i in range(k) for j in range(k) for l in range(k)], float) * base_L
+    shifts = (
+        np.array([(i, j, m) for i in range(k) for j in range(k) for m in range(k)], float) * base_L
+    )
     return (base_pos[None, :, :] + shifts[:, None, :]).reshape(-1, 3)
 
 
@@ -136,8 +165,11 @@ def scaling(n_values: list[int], steps: int, ranks_list: list[int]) -> list[dict
     prov = _provenance()
     base = {}
     rows = []
-    print(f"{'N':>7s} {'builtin':>12s} " + " ".join(f"{'LAMMPS ' + str(r) + 'r':>12s}" for r in ranks_list)
-          + "   (particle-steps/s)")
+    print(
+        f"{'N':>7s} {'builtin':>12s} "
+        + " ".join(f"{'LAMMPS ' + str(r) + 'r':>12s}" for r in ranks_list)
+        + "   (particle-steps/s)"
+    )
     for n in n_values:
         # a packing of n particles: prepared directly up to 4000, tiled 2x2x2 / 4x4x4 beyond
         for k in (1, 2, 3, 4):
@@ -163,14 +195,26 @@ def scaling(n_values: list[int], steps: int, ranks_list: list[int]) -> list[dict
         strain = steps / sc.steps_per_strain
         for r in ranks_list:
             wd = WORK / f"scaling_{n}_{r}"
-            res = run(sc, strain=strain, average_strain=strain, engine="lammps", ranks=r,
-                      progress=False, workdir=wd, positions=pos, timeout=1200)
+            res = run(
+                sc,
+                strain=strain,
+                average_strain=strain,
+                engine="lammps",
+                ranks=r,
+                progress=False,
+                workdir=wd,
+                positions=pos,
+                timeout=1200,
+            )
             row[f"lammps_{r}rank_particle_steps_per_s"] = res.particle_steps_per_s
             row[f"lammps_{r}rank_loop_particle_steps_per_s"] = _lammps_loop_rate(wd)
         row.update(prov)
         rows.append(row)
-        print(f"{n:7d} {rb:12.4g} " + " ".join(f"{row[f'lammps_{r}rank_particle_steps_per_s']:12.4g}"
-                                              for r in ranks_list), flush=True)
+        print(
+            f"{n:7d} {rb:12.4g} "
+            + " ".join(f"{row[f'lammps_{r}rank_particle_steps_per_s']:12.4g}" for r in ranks_list),
+            flush=True,
+        )
         _write(SCALING_CSV, rows)
     _figure(rows, ranks_list)
     return rows
@@ -185,8 +229,10 @@ def _figure(rows: list[dict], ranks_list: list[int]) -> None:
     n = np.array([r["n_particles"] for r in rows], float)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     series = [("built-in (1 core)", "builtin_particle_steps_per_s", "o-")]
-    series += [(f"LAMMPS {r} rank{'s' if r > 1 else ''}", f"lammps_{r}rank_particle_steps_per_s", "s--")
-               for r in ranks_list]
+    series += [
+        (f"LAMMPS {r} rank{'s' if r > 1 else ''}", f"lammps_{r}rank_particle_steps_per_s", "s--")
+        for r in ranks_list
+    ]
     for label, key, fmt in series:
         rate = np.array([r[key] for r in rows], float)
         axes[0].loglog(n, 1e6 / rate, fmt, label=label)
@@ -198,8 +244,10 @@ def _figure(rows: list[dict], ranks_list: list[int]) -> None:
     for ax in axes:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
-    fig.suptitle("phi = 0.60, gamma_hat = 1e-3, mu = 0.1, Hookean, no cohesion (shared 2-core machine)",
-                 fontsize=9)
+    fig.suptitle(
+        "phi = 0.60, gamma_hat = 1e-3, mu = 0.1, Hookean, no cohesion (shared 2-core machine)",
+        fontsize=9,
+    )
     fig.tight_layout()
     FIGURE.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIGURE, dpi=120)

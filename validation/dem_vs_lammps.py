@@ -51,9 +51,19 @@ SCENES: dict[str, tuple[dict, float, float, float]] = {
     "inertial": (dict(phi=0.55, gamma_hat=1e-2), 6.0, 1.0, 20.0),
     "intermediate": (dict(phi=0.60, gamma_hat=1e-3), 4.0, 1.0, 10.0),
     "cohesive_vdw": (dict(phi=0.58, gamma_hat=1e-3, cohesion="vdw", bond=2e-3), 4.0, 1.5, 10.0),
-    "cohesive_rognon": (dict(phi=0.58, gamma_hat=1e-3, cohesion="rognon", bond=2e-3), 4.0, 1.5, 10.0),
+    "cohesive_rognon": (
+        dict(phi=0.58, gamma_hat=1e-3, cohesion="rognon", bond=2e-3),
+        4.0,
+        1.5,
+        10.0,
+    ),
     "hertz": (dict(phi=0.60, gamma_hat=1e-3, contact="hertz"), 4.0, 1.0, 10.0),
-    "hertz_vdw": (dict(phi=0.58, gamma_hat=1e-3, contact="hertz", cohesion="vdw", bond=1e-3), 4.0, 1.5, 10.0),
+    "hertz_vdw": (
+        dict(phi=0.58, gamma_hat=1e-3, contact="hertz", cohesion="vdw", bond=1e-3),
+        4.0,
+        1.5,
+        10.0,
+    ),
     # the quasistatic state above phi_c fluctuates over strains of order 1 (p wanders by 10 %
     # between windows of 0.25 strain), so the 3-strain run above under-resolves it: a long one
     "quasistatic_long": (dict(phi=0.63, gamma_hat=5e-4), 12.0, 2.0, 12.0),
@@ -116,16 +126,27 @@ def run_campaign(names: list[str], engines: list[str], data: Path, quick: bool) 
             scene, s_min, transient, s_max = _scene(name, quick)
             t0 = time.perf_counter()
             print(f"[run ] {name} / {engine}: {scene}", flush=True)
-            res = run(scene, strain=s_min, average_strain=s_min - transient, engine=engine,
-                      target_rel_err=None if quick else TARGET, max_strain=None if quick else s_max,
-                      progress=False)
+            res = run(
+                scene,
+                strain=s_min,
+                average_strain=s_min - transient,
+                engine=engine,
+                target_rel_err=None if quick else TARGET,
+                max_strain=None if quick else s_max,
+                progress=False,
+            )
             row = {"scene_name": name}
             row.update(res.to_row())
-            row.update({
-                "target_rel_err": TARGET, "min_strain": s_min, "transient_strain": transient,
-                "max_strain": s_max, "finished_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(),
-                "campaign_wall_s": time.perf_counter() - t0,
-            })
+            row.update(
+                {
+                    "target_rel_err": TARGET,
+                    "min_strain": s_min,
+                    "transient_strain": transient,
+                    "max_strain": s_max,
+                    "finished_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(),
+                    "campaign_wall_s": time.perf_counter() - t0,
+                }
+            )
             _append(data, row)
             print(f"[done] {name} / {engine}: {res.summary()}", flush=True)
 
@@ -148,23 +169,49 @@ def report(data: Path, summary: Path, figure: Path) -> list[dict]:
     by = {(r["scene_name"], r["engine"]): r for r in rows}
     out = []
     names = [n for n in SCENES if (n, "builtin") in by and (n, "lammps") in by]
-    quantities = (("p", "pressure", "pressure_err"), ("eta", "stress_ratio", "stress_ratio_err"),
-                  ("Z", "coordination", "coordination_err"))
-    print(f"{'scene':16s} {'qty':4s} {'builtin':>22s} {'LAMMPS':>22s} {'diff/err':>9s} {'ratio L/b':>10s}")
+    quantities = (
+        ("p", "pressure", "pressure_err"),
+        ("eta", "stress_ratio", "stress_ratio_err"),
+        ("Z", "coordination", "coordination_err"),
+    )
+    print(
+        f"{'scene':16s} {'qty':4s} {'builtin':>22s} {'LAMMPS':>22s} "
+        f"{'diff/err':>9s} {'ratio L/b':>10s}"
+    )
     for n in names:
-        b, l = by[(n, "builtin")], by[(n, "lammps")]
-        rec = {"scene_name": n, "phi": b["phi"], "gamma_hat": b["gamma_hat"], "contact": b["contact"],
-               "cohesion": b["cohesion"], "bond": b["bond"], "n_particles": b["n_particles"],
-               "strain_builtin": b["strain"], "strain_lammps": l["strain"],
-               "homogeneous_builtin": b["homogeneous"], "homogeneous_lammps": l["homogeneous"],
-               "code_version": l["code_version"]}
+        b, lm = by[(n, "builtin")], by[(n, "lammps")]
+        rec = {
+            "scene_name": n,
+            "phi": b["phi"],
+            "gamma_hat": b["gamma_hat"],
+            "contact": b["contact"],
+            "cohesion": b["cohesion"],
+            "bond": b["bond"],
+            "n_particles": b["n_particles"],
+            "strain_builtin": b["strain"],
+            "strain_lammps": lm["strain"],
+            "homogeneous_builtin": b["homogeneous"],
+            "homogeneous_lammps": lm["homogeneous"],
+            "code_version": lm["code_version"],
+        }
         for q, k, ke in quantities:
-            vb, eb, vl, el = _f(b, k), _f(b, ke), _f(l, k), _f(l, ke)
+            vb, eb, vl, el = _f(b, k), _f(b, ke), _f(lm, k), _f(lm, ke)
             comb = math.hypot(eb, el)
             z = (vl - vb) / comb if comb > 0 else math.nan
-            rec.update({f"{q}_builtin": vb, f"{q}_builtin_err": eb, f"{q}_lammps": vl,
-                        f"{q}_lammps_err": el, f"{q}_diff_in_err": z, f"{q}_ratio": vl / vb})
-            print(f"{n:16s} {q:4s} {vb:11.5g} ± {eb:8.2g} {vl:11.5g} ± {el:8.2g} {z:9.2f} {vl / vb:10.4f}")
+            rec.update(
+                {
+                    f"{q}_builtin": vb,
+                    f"{q}_builtin_err": eb,
+                    f"{q}_lammps": vl,
+                    f"{q}_lammps_err": el,
+                    f"{q}_diff_in_err": z,
+                    f"{q}_ratio": vl / vb,
+                }
+            )
+            print(
+                f"{n:16s} {q:4s} {vb:11.5g} ± {eb:8.2g} {vl:11.5g} ± {el:8.2g} "
+                f"{z:9.2f} {vl / vb:10.4f}"
+            )
         out.append(rec)
     if out:
         summary.parent.mkdir(parents=True, exist_ok=True)
@@ -188,7 +235,9 @@ def _figure(out: list[dict], figure: Path) -> None:
 
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), sharey=False)
     x = np.arange(len(out))
-    for ax, (q, label) in zip(axes, (("p", "pressure p"), ("eta", "stress ratio eta"), ("Z", "coordination Z"))):
+    for ax, (q, label) in zip(
+        axes, (("p", "pressure p"), ("eta", "stress ratio eta"), ("Z", "coordination Z"))
+    ):
         r = np.array([o[f"{q}_ratio"] for o in out])
         vb = np.array([o[f"{q}_builtin"] for o in out])
         eb = np.array([o[f"{q}_builtin_err"] for o in out])
@@ -201,7 +250,9 @@ def _figure(out: list[dict], figure: Path) -> None:
         ax.set_xticklabels([o["scene_name"] for o in out], rotation=45, ha="right", fontsize=8)
         ax.set_title(f"{label}: LAMMPS / built-in")
     axes[0].set_ylabel("ratio (error bar: combined standard error)")
-    fig.suptitle(f"Same scenes in both engines (N = {out[0]['n_particles']}, mu = 0.1)", fontsize=10)
+    fig.suptitle(
+        f"Same scenes in both engines (N = {out[0]['n_particles']}, mu = 0.1)", fontsize=10
+    )
     fig.tight_layout()
     figure.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(figure, dpi=120)
@@ -210,9 +261,13 @@ def _figure(out: list[dict], figure: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--scenes", default=",".join(SCENES), help="comma-separated subset of " + ",".join(SCENES))
+    ap.add_argument(
+        "--scenes", default=",".join(SCENES), help="comma-separated subset of " + ",".join(SCENES)
+    )
     ap.add_argument("--engines", default=",".join(ENGINES))
-    ap.add_argument("--report", action="store_true", help="only print the table and draw the figure")
+    ap.add_argument(
+        "--report", action="store_true", help="only print the table and draw the figure"
+    )
     ap.add_argument("--quick", action="store_true", help="smoke test: N = 500, strain 0.6, to /tmp")
     args = ap.parse_args(argv)
     names = [s for s in args.scenes.split(",") if s]

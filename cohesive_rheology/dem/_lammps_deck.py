@@ -62,12 +62,26 @@ PROFILE_FILE = "profiles.dat"
 
 #: Columns of the time-series file after the time step (see :func:`build_deck`).
 TS_COLUMNS = (
-    "pxx", "pyy", "pzz", "pxy", "pxz", "pyz",  # LAMMPS pressure tensor (compute pressure)
-    "kxx", "kyy", "kzz", "kxy", "kxz", "kyz",  # its kinetic part only (keyword ke)
+    "pxx",
+    "pyy",
+    "pzz",
+    "pxy",
+    "pxz",
+    "pyz",  # LAMMPS pressure tensor (compute pressure)
+    "kxx",
+    "kyy",
+    "kzz",
+    "kxy",
+    "kxz",
+    "kyz",  # its kinetic part only (keyword ke)
     "contacts2",  # sum over atoms of contact/atom = 2 x contacts
-    "z2_sum", "z2_n",  # sum of contact/atom over atoms with >= 2 contacts, and their number
-    "ke_xx", "ke_yy", "ke_zz",  # kinetic-energy tensor of temp/deform: sum m v'_a v'_a
-    "mean_dist", "min_dist",  # mean and smallest centre distance over contacts
+    "z2_sum",
+    "z2_n",  # sum of contact/atom over atoms with >= 2 contacts, and their number
+    "ke_xx",
+    "ke_yy",
+    "ke_zz",  # kinetic-energy tensor of temp/deform: sum m v'_a v'_a
+    "mean_dist",
+    "min_dist",  # mean and smallest centre distance over contacts
 )
 
 
@@ -103,7 +117,9 @@ class DeckOptions:
     prep_steps: int = 20000
 
 
-def pair_commands(scene: Scene, mu: float | None = None, table: "VdwTable | None" = None) -> list[str]:
+def pair_commands(
+    scene: Scene, mu: float | None = None, table: VdwTable | None = None
+) -> list[str]:
     """The ``pair_style`` / ``pair_coeff`` lines for ``scene`` (Eqs. (1)-(4)).
 
     Parameters
@@ -118,7 +134,9 @@ def pair_commands(scene: Scene, mu: float | None = None, table: "VdwTable | None
     """
     mu = scene.mu if mu is None else mu
     gran = "gran/hooke/history" if scene.contact == "hookean" else "gran/hertz/history"
-    gargs = f"{scene.k_n:.17g} {scene.k_t:.17g} {scene.gamma_n:.17g} {scene.gamma_t:.17g} {mu:.17g} 0"
+    gargs = (
+        f"{scene.k_n:.17g} {scene.k_t:.17g} {scene.gamma_n:.17g} {scene.gamma_t:.17g} {mu:.17g} 0"
+    )
     if scene.cohesion == "none" or scene.bond == 0.0:
         return [f"pair_style {gran} {gargs}", "pair_coeff * *"]
     if scene.cohesion == "vdw":
@@ -137,7 +155,8 @@ def pair_commands(scene: Scene, mu: float | None = None, table: "VdwTable | None
         return [
             f"pair_style hybrid/overlay {gran} {gargs} lepton {d:.17g}",
             f"pair_coeff * * {gran}",
-            # E(r) = -(2/3) sqrt(4 k N_A) (d - r)^1.5  =>  F = -dE/dr = -sqrt(4 k N_A (d - r)), Eq. (4)
+            # E(r) = -(2/3) sqrt(4 k N_A) (d - r)^1.5
+            # => F = -dE/dr = -sqrt(4 k N_A (d - r)), Eq. (4)
             f'pair_coeff * * lepton "-{2.0 / 3.0 * c:.17g}*({d:.17g}-r)^1.5"',
         ]
     raise ValueError(f"unknown cohesion {scene.cohesion!r}")
@@ -163,18 +182,28 @@ def write_data_file(path: str | Path, scene: Scene, positions: np.ndarray) -> Pa
     pos = np.mod(pos, L)
     path = Path(path)
     with open(path, "w") as fh:
-        fh.write("cohesive_rheology packing (atom_style sphere: id type diameter density x y z)\n\n")
+        fh.write(
+            "cohesive_rheology packing (atom_style sphere: id type diameter density x y z)\n\n"
+        )
         fh.write(f"{n} atoms\n1 atom types\n\n")
         fh.write(f"0 {L:.17g} xlo xhi\n0 {L:.17g} ylo yhi\n0 {L:.17g} zlo zhi\n")
         fh.write("0 0 0 xy xz yz\n\nAtoms # sphere\n\n")
-        rows = np.column_stack([np.arange(1, n + 1), np.ones(n), np.full(n, scene.diameter),
-                                np.full(n, scene.density), pos])
+        rows = np.column_stack(
+            [
+                np.arange(1, n + 1),
+                np.ones(n),
+                np.full(n, scene.diameter),
+                np.full(n, scene.density),
+                pos,
+            ]
+        )
         np.savetxt(fh, rows, fmt=["%d", "%d", "%.17g", "%.17g", "%.17g", "%.17g", "%.17g"])
     return path
 
 
-def build_deck(scene: Scene, opts: DeckOptions, *, table: "VdwTable | None" = None,
-               header: str = "") -> str:
+def build_deck(
+    scene: Scene, opts: DeckOptions, *, table: VdwTable | None = None, header: str = ""
+) -> str:
     """The complete LAMMPS input deck for ``scene`` (text of :data:`DECK_FILE`).
 
     Parameters
@@ -223,7 +252,10 @@ def build_deck(scene: Scene, opts: DeckOptions, *, table: "VdwTable | None" = No
         add("# --- preparation: random insertion, then frictionless compression to phi")
         add(f"region box prism 0 {L0:.17g} 0 {L0:.17g} 0 {L0:.17g} 0 0 0 units box")
         add("create_box 1 box")
-        add(f"create_atoms 1 random {n} {scene.seed + 1} NULL overlap {scene.diameter:.17g} maxtry 1000")
+        add(
+            f"create_atoms 1 random {n} {scene.seed + 1} NULL "
+            f"overlap {scene.diameter:.17g} maxtry 1000"
+        )
         add(f"set type 1 diameter {scene.diameter:.17g}")
         add(f"set type 1 density {scene.density:.17g}")
     add(f"timestep {scene.dt:.17g}")
@@ -237,7 +269,10 @@ def build_deck(scene: Scene, opts: DeckOptions, *, table: "VdwTable | None" = No
             add(c)
         add("fix integrate all nve/sphere")
         add("fix damp all viscous 0.2")
-        add(f"fix compress all deform 1 x final 0 {L:.17g} y final 0 {L:.17g} z final 0 {L:.17g} remap x")
+        add(
+            f"fix compress all deform 1 x final 0 {L:.17g} y final 0 {L:.17g} "
+            f"z final 0 {L:.17g} remap x"
+        )
         add(f"run {int(opts.prep_steps)}")
         add("unfix compress")
         add(f"run {int(opts.prep_steps) // 2}")
@@ -273,11 +308,16 @@ def build_deck(scene: Scene, opts: DeckOptions, *, table: "VdwTable | None" = No
     add("thermo_style custom step c_pr[1] c_pr[2] c_pr[3] c_pr[5] c_tdef c_zs")
     add("thermo_modify norm no flush yes")
     add(f"thermo {max(ns * 50, 1000)}")
-    add(f"fix ts all ave/time {ns} 1 {ns} c_pr[*] c_prk[*] c_zs c_z2[*] c_tdef[1] c_tdef[2] "
-        f"c_tdef[3] c_dave c_dmin file {TS_FILE} format ' %.12g'")
+    add(
+        f"fix ts all ave/time {ns} 1 {ns} c_pr[*] c_prk[*] c_zs c_z2[*] c_tdef[1] c_tdef[2] "
+        f"c_tdef[3] c_dave c_dmin file {TS_FILE} format ' %.12g'"
+    )
     add(f"compute layers all chunk/atom bin/1d z lower {1.0 / opts.n_bins:.17g} units reduced")
     add("variable vxp atom (vx-v_gdot*(z-zlo))")
-    add(f"fix prof all ave/chunk {ns} 1 {ns} layers v_vxp density/number file {PROFILE_FILE} format ' %.10g'")
+    add(
+        f"fix prof all ave/chunk {ns} 1 {ns} layers v_vxp density/number "
+        f"file {PROFILE_FILE} format ' %.10g'"
+    )
     add("")
     add('if "${shear_steps} > 0" then "run ${shear_steps}"')
     return "\n".join(lines) + "\n"

@@ -22,13 +22,13 @@ Rank 0 writes ``status.json`` (steps, wall times) at the end.
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -121,8 +121,10 @@ def _lammps_error(exc: BaseException, workdir: Path) -> LammpsRunError:
     msg = str(exc)
     hint = ""
     if "table inner cutoff" in msg or "Lost atoms" in msg or "Out of range atoms" in msg:
-        hint = (" The particles overlapped far beyond a sane bound: the time step is too large "
-                "for this state (use a smaller Scene.dt_fraction) or the packing blew up.")
+        hint = (
+            " The particles overlapped far beyond a sane bound: the time step is too large "
+            "for this state (use a smaller Scene.dt_fraction) or the packing blew up."
+        )
     return LammpsRunError(f"LAMMPS failed: {msg.strip()}.{hint} Log: {workdir / 'log.lammps'}")
 
 
@@ -144,14 +146,15 @@ def drive(cfg: dict[str, Any], *, mpi: bool = False) -> dict[str, Any]:
         The status also written to ``status.json`` by rank 0: ``steps``, ``prep_wall``,
         ``shear_wall``, ``stopped_by``.
     """
-    from ._lammps_lib import load_lammps
     from ._lammps_deck import DECK_FILE, TS_COLUMNS, TS_FILE
+    from ._lammps_lib import load_lammps
 
     workdir = Path(cfg["workdir"]).resolve()
     lammps = load_lammps()
     with _cwd(workdir):
-        lmp = lammps(cmdargs=["-log", "log.lammps", "-screen", "none", "-nocite",
-                              "-var", "shear_steps", "0"])
+        lmp = lammps(
+            cmdargs=["-log", "log.lammps", "-screen", "none", "-nocite", "-var", "shear_steps", "0"]
+        )
         rank = int(lmp.extract_setting("world_rank"))
         status: dict[str, Any] = {}
         try:
@@ -173,8 +176,14 @@ def drive(cfg: dict[str, Any], *, mpi: bool = False) -> dict[str, Any]:
     return status
 
 
-def _shear_loop(lmp: Any, cfg: dict[str, Any], rank: int, workdir: Path, ts_file: str,
-                ts_columns: tuple[str, ...]) -> dict[str, Any]:
+def _shear_loop(
+    lmp: Any,
+    cfg: dict[str, Any],
+    rank: int,
+    workdir: Path,
+    ts_file: str,
+    ts_columns: tuple[str, ...],
+) -> dict[str, Any]:
     from .result import block_average
 
     min_steps = int(cfg["min_steps"])
@@ -189,13 +198,19 @@ def _shear_loop(lmp: Any, cfg: dict[str, Any], rank: int, workdir: Path, ts_file
     i_dmin = 1 + ts_columns.index("min_dist")
     fab_path = workdir / f"fabric.{rank}.dat"
     fab = open(fab_path, "w")
-    fab.write("# step n_ext n_com n_pairs (contacts with overlap on this rank; n_x n_z > 0 / < 0)\n")
+    fab.write(
+        "# step n_ext n_com n_pairs (contacts with overlap on this rank; n_x n_z > 0 / < 0)\n"
+    )
     bar = None
     if cfg.get("progress") and rank == 0:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=round(min_steps * strain_per_step, 3), unit="strain", desc="LAMMPS shear",
-                   bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} [{elapsed}<{remaining}{postfix}]")
+        bar = tqdm(
+            total=round(min_steps * strain_per_step, 3),
+            unit="strain",
+            desc="LAMMPS shear",
+            bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} [{elapsed}<{remaining}{postfix}]",
+        )
     steps = 0
     stopped_by = "strain"
     t0 = time.perf_counter()
@@ -228,13 +243,16 @@ def _shear_loop(lmp: Any, cfg: dict[str, Any], rank: int, workdir: Path, ts_file
             arr = np.asarray(rows[:expect], dtype=float)
             last = arr[-1]
             if not np.all(np.isfinite(last)):
-                raise LammpsRunError(f"non-finite stress at step {steps}: the run blew up; use a "
-                                     "smaller Scene.dt_fraction")
+                raise LammpsRunError(
+                    f"non-finite stress at step {steps}: the run blew up; use a "
+                    "smaller Scene.dt_fraction"
+                )
             if 0 < last[i_dmin] < 1.0 - OVERLAP_LIMIT:
                 raise LammpsRunError(
                     f"overlap of {1 - last[i_dmin]:.3f} d at step {steps}: beyond a sane bound "
-                    f"({OVERLAP_LIMIT} d, as the built-in engine); the time step is too large for this state, use a smaller "
-                    "Scene.dt_fraction")
+                    f"({OVERLAP_LIMIT} d, as the built-in engine); the time step is too large "
+                    "for this state, use a smaller Scene.dt_fraction"
+                )
             p_now = (last[i_pxx] + last[i_pxx + 1] + last[i_pzz]) / 3.0
             if bar is not None:
                 bar.n = round(min(steps, min_steps) * strain_per_step, 3)
@@ -266,7 +284,9 @@ def _shear_loop(lmp: Any, cfg: dict[str, Any], rank: int, workdir: Path, ts_file
 
 def _main(argv: list[str]) -> int:
     if len(argv) != 2:
-        print("usage: python -m cohesive_rheology.dem._lammps_driver <driver.json>", file=sys.stderr)
+        print(
+            "usage: python -m cohesive_rheology.dem._lammps_driver <driver.json>", file=sys.stderr
+        )
         return 2
     cfg = json.loads(Path(argv[1]).read_text())
     try:

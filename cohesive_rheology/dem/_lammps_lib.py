@@ -103,7 +103,9 @@ def load_lammps() -> Any:
     try:
         from lammps import lammps
     except (ImportError, OSError) as exc:  # pragma: no cover - depends on the wheel
-        raise LammpsMissingError(f"could not load the LAMMPS library ({exc}): {INSTALL_HINT}") from exc
+        raise LammpsMissingError(
+            f"could not load the LAMMPS library ({exc}): {INSTALL_HINT}"
+        ) from exc
     # The shared library itself is opened when an instance is created; check it once here so the
     # failure is clear and early.
     _check_instance(lammps, mpi)

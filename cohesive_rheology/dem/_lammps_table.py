@@ -67,10 +67,14 @@ def vdw_energy(r: np.ndarray, scene: Scene, s_sat: float | None = None) -> np.nd
 
     def u_h(s: np.ndarray) -> np.ndarray:
         rr = s + d
-        return -a / 6.0 * (
-            2 * big_r**2 / (rr**2 - 4 * big_r**2)
-            + 2 * big_r**2 / rr**2
-            + np.log((rr**2 - 4 * big_r**2) / rr**2)
+        return (
+            -a
+            / 6.0
+            * (
+                2 * big_r**2 / (rr**2 - 4 * big_r**2)
+                + 2 * big_r**2 / rr**2
+                + np.log((rr**2 - 4 * big_r**2) / rr**2)
+            )
         )
 
     r = np.asarray(r, dtype=float)
@@ -81,8 +85,6 @@ def vdw_energy(r: np.ndarray, scene: Scene, s_sat: float | None = None) -> np.nd
     f_sat = vdw_force(np.asarray(d + s_min), scene, s_sat)
     u = np.where(s < s_min, u - f_sat * (s - s_min), u)
     return np.where(s > s_cut, 0.0, u)
-
-
 
 
 @dataclass(frozen=True)
@@ -192,8 +194,9 @@ class VdwTable:
         return path
 
 
-def _piece(keyword: str, scene: Scene, s_kink: float, s_cut: float, h: float, r_inner: float,
-           fn, en) -> TablePiece:
+def _piece(
+    keyword: str, scene: Scene, s_kink: float, s_cut: float, h: float, r_inner: float, fn, en
+) -> TablePiece:
     """Nodes even in r^2 with nodes exactly at ``d + s_kink`` and ``d + s_cut``."""
     d = scene.diameter
     a2 = (d + s_kink) ** 2
@@ -229,8 +232,10 @@ def make_vdw_table(scene: Scene, rel_tol: float = 5e-4, r_inner: float | None = 
         overlaps beyond ``d - r_inner`` stop LAMMPS.
     """
     if scene.cohesion != "vdw" or scene.bond <= 0:
-        raise ValueError(f"make_vdw_table needs cohesion='vdw' with bond > 0, got "
-                         f"cohesion={scene.cohesion!r}, bond={scene.bond}")
+        raise ValueError(
+            f"make_vdw_table needs cohesion='vdw' with bond > 0, got "
+            f"cohesion={scene.cohesion!r}, bond={scene.bond}"
+        )
     if not 0 < rel_tol < 0.1:
         raise ValueError(f"rel_tol must be in (0, 0.1), got {rel_tol}")
     if r_inner is None:
@@ -244,20 +249,33 @@ def make_vdw_table(scene: Scene, rel_tol: float = 5e-4, r_inner: float | None = 
     err = math.inf
     for _ in range(8):
         near = _piece(
-            "NEAR", scene, s_min, s_split, c * s_min, r_inner,
+            "NEAR",
+            scene,
+            s_min,
+            s_split,
+            c * s_min,
+            r_inner,
             lambda r: vdw_force(r, scene) - vdw_force(r, scene, s_split),
             lambda r: vdw_energy(r, scene) - vdw_energy(r, scene, s_split),
         )
         far = _piece(
-            "FAR", scene, s_split, s_max, c * s_split, r_inner,
-            lambda r: vdw_force(r, scene, s_split), lambda r: vdw_energy(r, scene, s_split),
+            "FAR",
+            scene,
+            s_split,
+            s_max,
+            c * s_split,
+            r_inner,
+            lambda r: vdw_force(r, scene, s_split),
+            lambda r: vdw_energy(r, scene, s_split),
         )
         tab = VdwTable(near, far, s_split, math.nan)
         err = _probe_error(tab, scene)
         if err <= rel_tol:
             return VdwTable(near, far, s_split, err)
         c /= 1.3
-    raise RuntimeError(f"could not reach rel_tol={rel_tol} for the vdW table (last error {err:.2e})")
+    raise RuntimeError(
+        f"could not reach rel_tol={rel_tol} for the vdW table (last error {err:.2e})"
+    )
 
 
 def _probe_error(tab: VdwTable, scene: Scene) -> float:

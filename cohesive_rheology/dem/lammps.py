@@ -44,13 +44,33 @@ from ._lammps_deck import (
     build_deck,
     write_data_file,
 )
-from ._lammps_driver import CONFIG_FILE, STATUS_FILE, LammpsRunError, drive, read_profiles, read_timeseries
-from ._lammps_lib import INSTALL_HINT, LammpsMissingError, lammps_env, lammps_info, load_lammps, mpiexec_path
+from ._lammps_driver import (
+    CONFIG_FILE,
+    STATUS_FILE,
+    LammpsRunError,
+    drive,
+    read_profiles,
+    read_timeseries,
+)
+from ._lammps_lib import (
+    INSTALL_HINT,
+    LammpsMissingError,
+    lammps_env,
+    lammps_info,
+    load_lammps,
+    mpiexec_path,
+)
 from .result import ShearResult, code_version, result_from_samples
 from .scene import Scene
 
-__all__ = ["run_lammps", "write_deck", "read_lammps_run", "LammpsMissingError", "LammpsRunError",
-           "PREPARATIONS"]
+__all__ = [
+    "run_lammps",
+    "write_deck",
+    "read_lammps_run",
+    "LammpsMissingError",
+    "LammpsRunError",
+    "PREPARATIONS",
+]
 
 PREPARATIONS = ("builtin", "lammps")
 
@@ -149,10 +169,18 @@ def write_deck(
     info["prep_wall"] = time.perf_counter() - t0
     if prep_steps is None:
         prep_steps = int(40.0 * scene.box_length / scene.dt)
-    opts = DeckOptions(shear_steps=int(shear_steps), sample_every=ns, n_bins=nb, skin=skin,
-                       prep=prep, prep_steps=int(prep_steps))
-    header = (f"cohesive_rheology {code_version()} LAMMPS deck (engine='lammps')\n"
-              f"preparation: {preparation}; steps per unit strain: {scene.steps_per_strain:.6g}")
+    opts = DeckOptions(
+        shear_steps=int(shear_steps),
+        sample_every=ns,
+        n_bins=nb,
+        skin=skin,
+        prep=prep,
+        prep_steps=int(prep_steps),
+    )
+    header = (
+        f"cohesive_rheology {code_version()} LAMMPS deck (engine='lammps')\n"
+        f"preparation: {preparation}; steps per unit strain: {scene.steps_per_strain:.6g}"
+    )
     text = build_deck(scene, opts, table=table, header=header)
     deck = workdir / DECK_FILE
     deck.write_text(text)
@@ -264,16 +292,29 @@ def run_lammps(
     steps_per_strain = scene.steps_per_strain
     min_steps = int(math.ceil(strain * steps_per_strain))
     max_steps = int(math.ceil(max_strain * steps_per_strain))
-    info = write_deck(scene, workdir, shear_steps=min_steps, preparation=preparation,
-                      positions=positions, sample_every=sample_every, skin=skin)
+    info = write_deck(
+        scene,
+        workdir,
+        shear_steps=min_steps,
+        preparation=preparation,
+        positions=positions,
+        sample_every=sample_every,
+        skin=skin,
+    )
     ns = info["sample_every"]
     cs = min(strain / 40.0, 0.25) if chunk_strain is None else chunk_strain
     chunk = max(ns, int(round(cs * steps_per_strain / ns)) * ns)
     transient_steps = int((strain - average_strain) * steps_per_strain)
     cfg = {
-        "workdir": str(workdir), "min_steps": min_steps, "max_steps": max_steps,
-        "chunk_steps": chunk, "sample_every": ns, "dt": scene.dt, "gdot": scene.shear_rate,
-        "transient_steps": transient_steps, "target_rel_err": target_rel_err,
+        "workdir": str(workdir),
+        "min_steps": min_steps,
+        "max_steps": max_steps,
+        "chunk_steps": chunk,
+        "sample_every": ns,
+        "dt": scene.dt,
+        "gdot": scene.shear_rate,
+        "transient_steps": transient_steps,
+        "target_rel_err": target_rel_err,
         "progress": progress,
     }
     (workdir / CONFIG_FILE).write_text(json.dumps(cfg, indent=1))
@@ -286,14 +327,28 @@ def run_lammps(
     else:
         status = _drive_mpi(workdir, int(ranks), timeout)
     wall = time.perf_counter() - t_start
-    res = _collect(scene, workdir, status, strain=strain, average_strain=average_strain,
-                   transient_steps=transient_steps, wall=wall)
+    res = _collect(
+        scene,
+        workdir,
+        status,
+        strain=strain,
+        average_strain=average_strain,
+        transient_steps=transient_steps,
+        wall=wall,
+    )
     extra = dict(res.extra)
-    extra.update({
-        "ranks": int(status.get("ranks", ranks)), "workdir": str(workdir), "deck": info["deck"],
-        "preparation": preparation, "prep_wall": info["prep_wall"] + status.get("prep_wall", 0.0),
-        "sample_every": ns, "skin": skin, "stopped_by": status.get("stopped_by", "strain"),
-    })
+    extra.update(
+        {
+            "ranks": int(status.get("ranks", ranks)),
+            "workdir": str(workdir),
+            "deck": info["deck"],
+            "preparation": preparation,
+            "prep_wall": info["prep_wall"] + status.get("prep_wall", 0.0),
+            "sample_every": ns,
+            "skin": skin,
+            "stopped_by": status.get("stopped_by", "strain"),
+        }
+    )
     for k in ("table_rel_err", "table_points"):
         if k in info:
             extra[k] = info[k]
@@ -333,30 +388,58 @@ def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float)
     loop, ranks = math.nan, 1
     log = workdir / "log.lammps"
     if log.exists():
-        loops = re.findall(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps",
-                           log.read_text())
+        loops = re.findall(
+            r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps", log.read_text()
+        )
         if loops:
             loop = float(loops[-1][0])
             ranks = int(loops[-1][1])
     run_strain = steps * scene.dt * scene.shear_rate
     if average_strain > run_strain:
-        raise ValueError(f"average_strain={average_strain} exceeds the strain run ({run_strain:.4g})")
+        raise ValueError(
+            f"average_strain={average_strain} exceeds the strain run ({run_strain:.4g})"
+        )
     transient_steps = int((run_strain - average_strain) * scene.steps_per_strain)
     status = {"steps": steps, "shear_wall": loop}
-    res = _collect(scene, workdir, status, strain=run_strain, average_strain=average_strain,
-                   transient_steps=transient_steps, wall=loop)
-    extra = dict(res.extra, ranks=ranks, workdir=str(workdir), deck=str(workdir / DECK_FILE),
-                 read_from_files=True)
+    res = _collect(
+        scene,
+        workdir,
+        status,
+        strain=run_strain,
+        average_strain=average_strain,
+        transient_steps=transient_steps,
+        wall=loop,
+    )
+    extra = dict(
+        res.extra,
+        ranks=ranks,
+        workdir=str(workdir),
+        deck=str(workdir / DECK_FILE),
+        read_from_files=True,
+    )
     return dataclasses.replace(res, extra=extra)
 
 
 def _drive_mpi(workdir: Path, ranks: int, timeout: float | None) -> dict[str, Any]:
     """Run the driver under ``mpiexec -n ranks`` and return its status."""
-    cmd = [str(mpiexec_path()), "-n", str(ranks), sys.executable, "-m",
-           "cohesive_rheology.dem._lammps_driver", str(workdir / CONFIG_FILE)]
+    cmd = [
+        str(mpiexec_path()),
+        "-n",
+        str(ranks),
+        sys.executable,
+        "-m",
+        "cohesive_rheology.dem._lammps_driver",
+        str(workdir / CONFIG_FILE),
+    ]
     env = lammps_env()
-    proc = subprocess.run(cmd, cwd=workdir, env=env, timeout=timeout, stdout=subprocess.PIPE,
-                          stderr=subprocess.PIPE, text=True)
+    proc = subprocess.run(
+        cmd,
+        cwd=workdir,
+        env=env,
+        timeout=timeout,
+        capture_output=True,
+        text=True,
+    )
     (workdir / "mpiexec.out").write_text(proc.stdout + "\n--- stderr ---\n" + proc.stderr)
     if proc.returncode != 0:
         tail = "\n".join((proc.stderr or proc.stdout).strip().splitlines()[-8:])
@@ -365,16 +448,26 @@ def _drive_mpi(workdir: Path, ranks: int, timeout: float | None) -> dict[str, An
             errs = [ln for ln in log.read_text().splitlines() if "ERROR" in ln]
             if errs:
                 tail += "\n" + errs[-1]
-        raise LammpsRunError(f"mpiexec -n {ranks} LAMMPS run failed (exit {proc.returncode}):\n{tail}\n"
-                             f"(files in {workdir}; {INSTALL_HINT} if MPI is missing)")
+        raise LammpsRunError(
+            f"mpiexec -n {ranks} LAMMPS run failed (exit {proc.returncode}):\n{tail}\n"
+            f"(files in {workdir}; {INSTALL_HINT} if MPI is missing)"
+        )
     status_path = workdir / STATUS_FILE
     if not status_path.exists():
         raise LammpsRunError(f"the MPI run wrote no {STATUS_FILE} in {workdir}")
     return json.loads(status_path.read_text())
 
 
-def _collect(scene: Scene, workdir: Path, status: dict[str, Any], *, strain: float,
-             average_strain: float, transient_steps: int, wall: float) -> ShearResult:
+def _collect(
+    scene: Scene,
+    workdir: Path,
+    status: dict[str, Any],
+    *,
+    strain: float,
+    average_strain: float,
+    transient_steps: int,
+    wall: float,
+) -> ShearResult:
     """Read the LAMMPS output files and build the :class:`ShearResult`."""
     ts = read_timeseries(workdir / TS_FILE)
     if ts.size == 0:
@@ -413,8 +506,12 @@ def _collect(scene: Scene, workdir: Path, status: dict[str, Any], *, strain: flo
     run_strain = float(strain_s[-1])
     avg = max(run_strain - transient_steps * scene.dt * scene.shear_rate, 1e-12)
     res = result_from_samples(
-        scene, samples, average_strain=min(avg, run_strain) if run_strain > 0 else average_strain,
-        steps=int(status["steps"]), wall_time=wall, shear_wall_time=float(status["shear_wall"]),
+        scene,
+        samples,
+        average_strain=min(avg, run_strain) if run_strain > 0 else average_strain,
+        steps=int(status["steps"]),
+        wall_time=wall,
+        shear_wall_time=float(status["shear_wall"]),
         engine="lammps",
     )
     # contact fabric by quadrant (Fig. 5), summed over ranks, averaged over the window
