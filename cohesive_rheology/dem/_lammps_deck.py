@@ -25,6 +25,14 @@ Model translation (Sec. II of the paper; scaled units d = rho_s = k_n = 1, ``uni
 * Z: ``compute contact/atom`` (neighbours with overlap); mean overlap and the smallest centre
   distance from ``compute pair/local dist cutoff radius``.
 
+Time stepping: both engines use velocity Verlet with the dashpot seeing the half-step
+velocity; a two-particle collision ends with the same velocities in both to round-off.  One
+difference remains: ``fix deform`` changes the box at the end of a step, so LAMMPS computes the
+forces of step n+1 with the Lees-Edwards image offset of step n (lag ``gdot L dt``).  That is a
+constant shift of the image lattice, i.e. the same shear started a time step earlier; it leaves
+the steady state unchanged, but it makes the two engines' trajectories of a sheared packing
+part after one step (and then diverge chaotically).
+
 Sign convention: LAMMPS shears with ``v_x = +gdot (z - z_lo)``; the tensor is kept as LAMMPS's
 pressure tensor (compression positive), the same convention as the built-in engine and
 :func:`~cohesive_rheology.dem.result.result_from_samples`, so ``tau = -P_xz > 0``.
