@@ -79,34 +79,81 @@ def add_errors(rows: list[dict], ref: dict) -> None:
             r[q + "_stat_rel"] = r[q + "_err"] / abs(r[q])
 
 
+def cheapest(dt_rows: list[dict], sm_rows: list[dict], n_rows: list[dict]) -> dict:
+    """Per sweep, the cheapest setting that, with every finer one, keeps p and eta within
+    2 sigma (combined standard error) of the reference.  Rows are ordered fine to coarse
+    (N: the reference, the largest, last)."""
+    verdict = {}
+    for name, rr in (("dt_fraction", dt_rows), ("s_max", sm_rows), ("n_particles", n_rows[::-1])):
+        best = rr[0]["setting"]
+        for r in rr[1:]:
+            if r.get("failed") or r["pressure_dev_sigma"] > 2.0 or r["stress_ratio_dev_sigma"] > 2.0:
+                break
+            best = r["setting"]
+        verdict[name] = best
+    return verdict
+
+
+def load_rows(path: Path) -> list[dict]:
+    """Rows of a previous run (``--replot``), numbers converted back."""
+    out = []
+    with open(path) as fh:
+        for r in csv.DictReader(fh):
+            row: dict = {}
+            for k, v in r.items():
+                if v in ("True", "False"):
+                    row[k] = v == "True"
+                else:
+                    try:
+                        row[k] = float(v)
+                    except ValueError:
+                        row[k] = v
+            out.append(row)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--full", action="store_true", help="N up to 8000 and longer runs")
+    ap.add_argument("--replot", action="store_true",
+                    help="redraw the figure and verdict from the existing CSV, no runs")
     args = ap.parse_args(argv)
     n0 = 1000 if args.full else 500
     strain, avg = (8.0, 6.0) if args.full else (5.0, 4.0)
     t_start = time.perf_counter()
     rows: list[dict] = []
 
-    print(f"time step sweep (N = {n0})", flush=True)
-    dts = [1 / 200, 1 / 100, 1 / 50, 1 / 20, 1 / 10, 1 / 5, 1 / 3, 1 / 2]
-    dt_rows = [one("dt_fraction", f, base_scene(n0).replace(dt_fraction=f), strain, avg)
-               for f in dts]
-    add_errors(dt_rows, dt_rows[0])
-    rows += dt_rows
+    if args.replot:
+        rows = load_rows(DATA)
+        meta_old = json.loads(META.read_text())
+        strain, avg = meta_old["strain"], meta_old["average_strain"]
+        n0 = meta_old["base_scene"]["n_particles"]
+        dt_rows = [r for r in rows if r["sweep"] == "dt_fraction"]
+        sm_rows = [r for r in rows if r["sweep"] == "s_max"]
+        n_rows = [r for r in rows if r["sweep"] == "n_particles"]
+        ns = [int(r["setting"]) for r in n_rows]
+        wall_runs = meta_old["wall_time_s"]
+    else:
+        print(f"time step sweep (N = {n0})", flush=True)
+        dts = [1 / 200, 1 / 100, 1 / 50, 1 / 20, 1 / 10, 1 / 5, 1 / 3, 1 / 2]
+        dt_rows = [one("dt_fraction", f, base_scene(n0).replace(dt_fraction=f), strain, avg)
+                   for f in dts]
+        add_errors(dt_rows, dt_rows[0])
+        rows += dt_rows
 
-    print(f"vdW cutoff sweep (N = {n0}, dt = t_c/50)", flush=True)
-    s_min = base_scene(n0).s_min
-    smaxes = [0.25, 0.1, 0.03, 0.01, 0.003, 10 * s_min]
-    sm_rows = [one("s_max", s, base_scene(n0).replace(s_max=s), strain, avg) for s in smaxes]
-    add_errors(sm_rows, sm_rows[0])
-    rows += sm_rows
+        print(f"vdW cutoff sweep (N = {n0}, dt = t_c/50)", flush=True)
+        s_min = base_scene(n0).s_min
+        smaxes = [0.25, 0.1, 0.03, 0.01, 0.003, 10 * s_min]
+        sm_rows = [one("s_max", s, base_scene(n0).replace(s_max=s), strain, avg) for s in smaxes]
+        add_errors(sm_rows, sm_rows[0])
+        rows += sm_rows
 
-    ns = [250, 500, 1000, 2000] + ([4000, 8000] if args.full else [])
-    print(f"system size sweep (N = {ns})", flush=True)
-    n_rows = [one("n_particles", n, base_scene(n), strain, avg) for n in ns]
-    add_errors(n_rows, n_rows[-1])
-    rows += n_rows
+        ns = [250, 500, 1000, 2000] + ([4000, 8000] if args.full else [])
+        print(f"system size sweep (N = {ns})", flush=True)
+        n_rows = [one("n_particles", n, base_scene(n), strain, avg) for n in ns]
+        add_errors(n_rows, n_rows[-1])
+        rows += n_rows
+        wall_runs = time.perf_counter() - t_start
 
     DATA.parent.mkdir(parents=True, exist_ok=True)
     keys: list[str] = []
@@ -119,15 +166,7 @@ def main(argv: list[str] | None = None) -> int:
         w.writeheader()
         w.writerows(rows)
 
-    # cheapest settings within the statistical error
-    verdict = {}
-    for name, rr, cheap_key in (("dt_fraction", dt_rows, lambda r: -r["setting"]),
-                                ("s_max", sm_rows, lambda r: r["setting"]),
-                                ("n_particles", n_rows, lambda r: r["setting"])):
-        ok = [r for r in rr if not r.get("failed") and r["pressure_dev_sigma"] <= 2.0
-              and r["stress_ratio_dev_sigma"] <= 2.0]
-        best = min(ok, key=cheap_key) if ok else None
-        verdict[name] = None if best is None else best["setting"]
+    verdict = cheapest(dt_rows, sm_rows, n_rows)
     META.write_text(json.dumps({
         "script": "validation/dem_speed_accuracy.py",
         "code_version": code_version(),
@@ -138,7 +177,9 @@ def main(argv: list[str] | None = None) -> int:
         "base_scene": base_scene(n0).to_dict(),
         "references": {"dt_fraction": 1 / 200, "s_max": 0.25, "n_particles": ns[-1]},
         "cheapest_within_2sigma": verdict,
-        "wall_time_s": time.perf_counter() - t_start,
+        "verdict_rule": "cheapest setting that, with every finer one, keeps p and eta within 2 "
+                        "sigma of the reference (sigma: combined block-averaging errors)",
+        "wall_time_s": wall_runs,
         "machine": platform.platform(),
         "python": sys.version.split()[0],
     }, indent=2))
@@ -147,6 +188,7 @@ def main(argv: list[str] | None = None) -> int:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for ax, (name, rr, label) in zip(axes, (
@@ -169,8 +211,9 @@ def main(argv: list[str] | None = None) -> int:
                         fontsize=7, textcoords="offset points", xytext=(3, 3))
         for r in rr:
             if r.get("failed"):
-                ax.text(0.02, 0.02, f"{label(r['setting'])}: blow-up detected", transform=ax.transAxes,
-                        fontsize=8, color="k")
+                ax.text(0.98, 0.96, f"{label(r['setting'])}: blow-up detected (run stopped)",
+                        transform=ax.transAxes, fontsize=8, color="k", ha="right", va="top")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("wall time of the run (s)")
         ax.set_ylabel("relative deviation from the reference")
         ax.set_title(f"{name} (reference {label(ref['setting'])}); cheapest OK: "
@@ -184,7 +227,8 @@ def main(argv: list[str] | None = None) -> int:
     FIG.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIG, dpi=120)
     print(f"wrote {DATA}, {META}, {FIG}")
-    print("cheapest settings whose p and eta stay within 2 sigma of the reference:")
+    print("cheapest settings that (with all finer ones) keep p and eta within 2 sigma of the "
+          "reference:")
     for k, v in verdict.items():
         print(f"  {k}: {v}")
     return 0
