@@ -452,7 +452,7 @@ def run_builtin(
         Verlet-list skin in d (default :data:`DEFAULT_SKIN`).
     sample_every : int, optional
         Steps between samples (default: the run split into about ``n_samples_target`` samples,
-        between 20 and 2000 steps each).
+        between 50 and 2000 steps each).
     acc_every : int
         Stresses of Eq. (5) are averaged over every ``acc_every``-th step of each sampling
         interval (default 4: the stress is correlated over a collision time, ~50 steps).
@@ -470,7 +470,7 @@ def run_builtin(
     dt = scene.dt
     steps_total = int(math.ceil(limit * scene.steps_per_strain))
     if sample_every is None:
-        sample_every = int(min(2000, max(20, steps_total // n_samples_target)))
+        sample_every = int(min(2000, max(50, steps_total // n_samples_target)))
     if sample_every < 1:
         raise ValueError(f"sample_every must be >= 1, got {sample_every}")
     if acc_every < 1:
