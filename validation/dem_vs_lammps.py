@@ -67,6 +67,15 @@ SCENES: dict[str, tuple[dict, float, float, float]] = {
     # the quasistatic state above phi_c fluctuates over strains of order 1 (p wanders by 10 %
     # between windows of 0.25 strain), so the 3-strain run above under-resolves it: a long one
     "quasistatic_long": (dict(phi=0.63, gamma_hat=5e-4), 12.0, 2.0, 12.0),
+    # likewise near banding (Rognon: velocity-profile measure 0.06 against the 0.08 bound)
+    # and for Hertz, where the 4-strain runs differ by 2.5-4.5 of the blocking errors
+    "cohesive_rognon_long": (
+        dict(phi=0.58, gamma_hat=1e-3, cohesion="rognon", bond=2e-3),
+        12.0,
+        2.0,
+        12.0,
+    ),
+    "hertz_long": (dict(phi=0.60, gamma_hat=1e-3, contact="hertz"), 16.0, 2.0, 16.0),
 }
 ENGINES = ("builtin", "lammps")
 COMMON = dict(mu=0.1, n_particles=2000, seed=11)
