@@ -19,6 +19,9 @@ Conventions
   ``|F_t| <= mu |F_n|`` with F_n the contact force of Eq. (1); u_t is projected onto the
   tangent plane every step.  Cohesion: vdW Eq. (3), saturated below s_min and cut at s_max, or
   Rognon Eq. (4) in contact.
+* Compiled with ``cache=True``, ``error_model="numpy"`` (no zero-division checks) and
+  ``fastmath={"contract"}`` (fused multiply-add only: no reassociation, IEEE NaN/inf kept), so
+  runs are bit-reproducible on one machine.
 """
 
 from __future__ import annotations
@@ -98,7 +101,7 @@ def make_params(
     return prm
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def min_image(dx, dy, dz, L, offset):
     """Minimum-image separation in the LE box (dz first, then the shifted dx, then dy)."""
     half = 0.5 * L
@@ -120,7 +123,7 @@ def min_image(dx, dy, dz, L, offset):
     return dx, dy, dz
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def vdw_force(s, ham, diam, s_min, s_max):
     """Magnitude (negative = attractive) of the vdW force Eq. (3) at gap ``s``.
 
@@ -137,7 +140,7 @@ def vdw_force(s, ham, diam, s_min, s_max):
     return -ham * d6 / (6.0 * s * s * a * a * b * b * b)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def wrap_positions(pos, L, offset):
     """Bring all particles into [0, L)^3, applying the LE x shift on z crossings."""
     n = pos.shape[0]
@@ -163,7 +166,7 @@ def wrap_positions(pos, L, offset):
         pos[i, 2] = z
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def build_neighbor_list(
     pos, L, offset, r_list, ncell, head, nxt, stamp,
     old_start, old_j, old_hist, new_start, new_j, new_hist,
@@ -251,7 +254,7 @@ def build_neighbor_list(
     return m
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def compute_forces(
     pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
     force, torque, acc, do_acc,
@@ -273,7 +276,7 @@ def compute_forces(
                         update_hist, force, torque, acc, do_acc)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_forces(
     pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
     force, torque, acc, do_acc,
@@ -451,7 +454,7 @@ def _pair_forces(
     return max_delta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def run_steps(
     pos, vel, omega, force, torque, disp,
     nl_start, nl_j, hist, nb_start, nb_j, nb_hist, head, nxt, stamp,
@@ -635,7 +638,7 @@ def run_steps(
     return OK, n_steps, rebuilds, 0, max_delta
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def contact_statistics(pos, nl_start, nl_j, L, offset, diam, counts):
     """Contacts (overlap > 0) per particle in ``counts``; returns
     ``(n_contacts, n_extension, n_compression, sum_overlap)``.
@@ -674,7 +677,7 @@ def contact_statistics(pos, nl_start, nl_j, L, offset, diam, counts):
     return nc, n_ext, n_com, sum_ov
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def z_profiles(pos, vel, L, diam, nbins, vprof, phiprof):
     """Mean peculiar x-velocity (by centre) and volume fraction (exact sphere-slab volumes) in
     ``nbins`` slabs across z."""
@@ -708,7 +711,7 @@ def z_profiles(pos, vel, L, diam, nbins, vprof, phiprof):
         phiprof[b] /= slab
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def elastic_energy(pos, nl_start, nl_j, hist, L, offset, prm):
     """Stored elastic energy of the normal springs plus tangential springs.
 
@@ -739,7 +742,7 @@ def elastic_energy(pos, nl_start, nl_j, hist, L, offset, prm):
     return e
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def random_sequential_packing(n, L, diam, seed, max_tries):
     """Random non-overlapping (hard-sphere) positions by random sequential addition in a cubic
     periodic box, using a cell grid; returns (positions, number placed)."""
