@@ -14,6 +14,7 @@ import cohesive_rheology as cr
 
 def main():
     df = fc.dataset()
+    other = fc.dataset_other()
     fitted, table, note = fc.parameter_sets()
     bonds = (0.0, 1e-3, 1e-2)
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), sharey=True)
@@ -28,6 +29,12 @@ def main():
             if len(s):
                 fc.errorbar(ax, s["gamma_hat"], s["pressure"], s["pressure_err"],
                             color=col[phi], label=f"phi={phi:g}")
+            o = other[np.isclose(other["bond"].astype(float), bo)
+                      & np.isclose(other["phi"].astype(float), phi)] if len(other) else other
+            if len(o):
+                fc.errorbar(ax, o["gamma_hat"], o["pressure"], o["pressure_err"],
+                            color=col[phi], mfc="none", fmt="s",
+                            label=f"phi={phi:g}, N={fc.N_OTHER}")
             fc.model_lines(ax, lambda x, ps: cr.pressure(phi, x, bo, ps), g, fitted, table,
                            note, col[phi])
         ax.set_xscale("log"); ax.set_yscale("log")

@@ -11,6 +11,7 @@ import cohesive_rheology as cr
 
 def main():
     df = fc.dataset()
+    other = fc.dataset_other()
     fitted, table, note = fc.parameter_sets()
     sub = df[np.isclose(df["phi"].astype(float), 0.614)] if len(df) else df
     bonds = sorted(set(sub["bond"].astype(float))) if len(sub) else [0.0, 1e-3, 1e-2]
@@ -22,13 +23,18 @@ def main():
         if len(s):
             fc.errorbar(ax, s["gamma_hat"], s["pressure"], s["pressure_err"], color=col[bo],
                         label=f"Bo*={bo:g}")
+        o = other[np.isclose(other["phi"].astype(float), 0.614)
+                  & np.isclose(other["bond"].astype(float), bo)] if len(other) else other
+        if len(o):
+            fc.errorbar(ax, o["gamma_hat"], o["pressure"], o["pressure_err"], color=col[bo],
+                        mfc="none", fmt="s", label=f"Bo*={bo:g}, N={fc.N_OTHER}")
         fc.model_lines(ax, lambda x, ps: cr.pressure(0.614, x, bo, ps), g, fitted, table, note,
                        col[bo])
         ax.axvline(0.1 * np.sqrt(bo), color=col[bo], lw=0.5, ls=":") if bo > 0 else None
     ax.set_xscale("log"); ax.set_yscale("log")
     ax.set_xlabel(r"$\hat\gamma$ (dotted: $\alpha_4\sqrt{Bo^*}$)"); ax.set_ylabel("p d/k")
     fc.style_legend(ax, note, ncol=2)
-    fc.title(ax, f"Fig. 10: phi = 0.614, mu = 0.1, N = 500", len(sub))
+    fc.title(ax, f"Fig. 10: phi = 0.614, mu = 0.1; filled N = 500, open N = 2000", len(sub))
     fc.save(fig, "fig10_pressure_at_phic.png")
 
 

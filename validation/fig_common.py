@@ -52,6 +52,15 @@ def dataset(n_particles: int | None = N_MAIN):
     return cal.good_points(df, mu=0.1, contact="hookean", n_particles=n_particles)
 
 
+#: a second system size shown with open symbols where it exists
+N_OTHER = 2000
+
+
+def dataset_other():
+    """Good rows at N = N_OTHER (open symbols in the figures)."""
+    return dataset(N_OTHER)
+
+
 def all_rows():
     """All rows, failed ones included (for counting)."""
     import pandas as pd
