@@ -87,7 +87,7 @@ def _write(path: Path, rows: list[dict]) -> None:
 
 
 # ---------------------------------------------------------------------------- part 1
-def reference(steps: int) -> list[dict]:
+def reference(steps: int, repeats: int = 2) -> list[dict]:
     from cohesive_rheology.dem import Scene, run
     from cohesive_rheology.dem.engine import prepare
 
@@ -107,19 +107,26 @@ def reference(steps: int) -> list[dict]:
         sc = Scene(**REFERENCE, **kw)
         pos = np.array(prepare(sc).pos)
         strain = steps / sc.steps_per_strain
-        res_b = run(sc, strain=strain, average_strain=strain / 2, engine="builtin", progress=False)
         wd = WORK / f"reference_{label}"
-        res_l = run(
-            sc,
-            strain=strain,
-            average_strain=strain / 2,
-            engine="lammps",
-            progress=False,
-            workdir=wd,
-            positions=pos,
-        )
-        loop = _lammps_loop_rate(wd)
-        rb, rl = res_b.particle_steps_per_s, res_l.particle_steps_per_s
+        # best of `repeats` alternating runs: on a shared machine the fastest run is the one
+        # least disturbed by other processes
+        rb = rl = loop = 0.0
+        for _ in range(repeats):
+            res_b = run(
+                sc, strain=strain, average_strain=strain / 2, engine="builtin", progress=False
+            )
+            res_l = run(
+                sc,
+                strain=strain,
+                average_strain=strain / 2,
+                engine="lammps",
+                progress=False,
+                workdir=wd,
+                positions=pos,
+            )
+            rb = max(rb, res_b.particle_steps_per_s)
+            rl = max(rl, res_l.particle_steps_per_s)
+            loop = max(loop, _lammps_loop_rate(wd))
         rates[label] = (rb, rl, loop)
         print(f"{label:10s} {rb:14.4g} {rl:14.4g} {loop:14.4g} {rb / rl:7.2f} {rb / loop:11.2f}")
         rows.append(
@@ -135,6 +142,7 @@ def reference(steps: int) -> list[dict]:
                 ratio_builtin_over_lammps_loop=rb / loop,
                 builtin_p=res_b.pressure,
                 lammps_p=res_l.pressure,
+                best_of=repeats,
                 **prov,
             )
         )
@@ -157,7 +165,7 @@ def _tiled(base_pos: np.ndarray, base_L: float, k: int) -> np.ndarray:
     return (base_pos[None, :, :] + shifts[:, None, :]).reshape(-1, 3)
 
 
-def scaling(n_values: list[int], steps: int, ranks_list: list[int]) -> list[dict]:
+def scaling(n_values: list[int], steps: int, ranks_list: list[int], repeats: int = 2) -> list[dict]:
     from cohesive_rheology.dem import Scene, run
     from cohesive_rheology.dem import _kernels as K
     from cohesive_rheology.dem.engine import advance, kernel_params, make_state, prepare
@@ -188,26 +196,32 @@ def scaling(n_values: list[int], steps: int, ranks_list: list[int]) -> list[dict
         prm = kernel_params(sc)
         acc = np.zeros(K.N_ACC)
         advance(st, prm, sc.dt, 10, acc)
-        t0 = time.perf_counter()
-        advance(st, prm, sc.dt, steps, acc)
-        rb = n * steps / (time.perf_counter() - t0)
-        row = dict(n_particles=n, steps=steps, builtin_particle_steps_per_s=rb)
+        rb = 0.0
+        for _ in range(repeats):  # best of `repeats` (shared machine)
+            t0 = time.perf_counter()
+            advance(st, prm, sc.dt, steps, acc)
+            rb = max(rb, n * steps / (time.perf_counter() - t0))
+        row = dict(n_particles=n, steps=steps, best_of=repeats, builtin_particle_steps_per_s=rb)
         strain = steps / sc.steps_per_strain
         for r in ranks_list:
             wd = WORK / f"scaling_{n}_{r}"
-            res = run(
-                sc,
-                strain=strain,
-                average_strain=strain,
-                engine="lammps",
-                ranks=r,
-                progress=False,
-                workdir=wd,
-                positions=pos,
-                timeout=1200,
-            )
-            row[f"lammps_{r}rank_particle_steps_per_s"] = res.particle_steps_per_s
-            row[f"lammps_{r}rank_loop_particle_steps_per_s"] = _lammps_loop_rate(wd)
+            best, best_loop = 0.0, 0.0
+            for _ in range(repeats):
+                res = run(
+                    sc,
+                    strain=strain,
+                    average_strain=strain,
+                    engine="lammps",
+                    ranks=r,
+                    progress=False,
+                    workdir=wd,
+                    positions=pos,
+                    timeout=1200,
+                )
+                best = max(best, res.particle_steps_per_s)
+                best_loop = max(best_loop, _lammps_loop_rate(wd))
+            row[f"lammps_{r}rank_particle_steps_per_s"] = best
+            row[f"lammps_{r}rank_loop_particle_steps_per_s"] = best_loop
         row.update(prov)
         rows.append(row)
         print(
@@ -261,12 +275,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scaling-steps", type=int, default=300)
     ap.add_argument("--n-max", type=int, default=64000)
     ap.add_argument("--ranks", default="1,2")
+    ap.add_argument("--repeats", type=int, default=2, help="best of this many runs")
     args = ap.parse_args(argv)
     if args.part in ("reference", "both"):
-        reference(args.steps)
+        reference(args.steps, args.repeats)
     if args.part in ("scaling", "both"):
         ns = [n for n in (1000, 2000, 4000, 8000, 16000, 32000, 64000) if n <= args.n_max]
-        scaling(ns, args.scaling_steps, [int(r) for r in args.ranks.split(",")])
+        scaling(ns, args.scaling_steps, [int(r) for r in args.ranks.split(",")], args.repeats)
     return 0
 
 
