@@ -90,3 +90,14 @@ def test_result_from_samples_and_rows():
     res6 = result_from_samples(sc, {**samples, "stress": six}, average_strain=2.0, steps=1000,
                                wall_time=2.0)
     assert res6.pressure == res.pressure and res6.shear_stress == res.shear_stress
+
+
+def test_short_correlated_series_flagged_not_converged():
+    # 250 samples of an AR(1) with integrated time 19 samples: the error cannot be pinned down;
+    # the result must say so (converged False) rather than report a confident, too small error
+    flags = [block_average(ar1(250, 0.95, s)).converged for s in range(20)]
+    assert sum(flags) <= 2
+    from cohesive_rheology.dem.result import integrated_time
+
+    taus = [integrated_time(ar1(2**14, 0.9, s)) for s in range(4)]
+    assert np.mean(taus) == pytest.approx((1 + 0.9) / (1 - 0.9), rel=0.15)

@@ -30,6 +30,7 @@ from .scene import Scene
 __all__ = [
     "BlockAverage",
     "block_average",
+    "integrated_time",
     "ratio_average",
     "homogeneity",
     "ShearResult",
@@ -81,8 +82,11 @@ class BlockAverage:
     n_eff : float
         Effective number of independent samples, ``var / sem^2``.
     converged : bool
-        Whether the blocking plateau was found (False: too few samples; ``sem`` is then the
-        largest estimate over levels with at least 4 blocks, a conservative value).
+        Whether the error is trustworthy: Jonsson's test passed, no coarser level (with at
+        least 8 blocks) gives a significantly larger error, and the series is longer than 50
+        integrated autocorrelation times.  False means the series is too short for its
+        correlation time; ``sem`` is then a conservative estimate that may still be too small:
+        run longer.
     """
 
     mean: float
@@ -103,7 +107,10 @@ def block_average(x: np.ndarray) -> BlockAverage:
 
     The series is halved repeatedly by averaging neighbouring pairs (Flyvbjerg & Petersen
     1989); the level is chosen automatically by Jonsson's (2018) chi-square test on the
-    lag-1 autocovariances, which picks the first level whose blocks are uncorrelated.
+    lag-1 autocovariances, which picks the first level whose blocks are uncorrelated.  The
+    error is cross-checked with ``sqrt(var tau / n)`` from the integrated autocorrelation time
+    (:func:`integrated_time`) and the larger of the two is reported: blocking alone
+    underestimates the error of series only a few correlation times long.
 
     Parameters
     ----------
@@ -142,24 +149,74 @@ def block_average(x: np.ndarray) -> BlockAverage:
     var0 = float(x.var(ddof=1))
     if var0 == 0.0 or not np.all(np.isfinite(s2)):
         return BlockAverage(mean, 0.0, n0, 0, float(n0), True)
+    # Jonsson's test statistic M_k = sum_{j >= k} n_j (gamma_j / s_j^2)^2, compared with the
+    # 99 % chi-square quantiles as in his reference implementation (q[k] with k + 1 degrees of
+    # freedom); the first level that passes has uncorrelated blocks.
     with np.errstate(divide="ignore", invalid="ignore"):
-        terms = nk * ((nk - 1) * s2 / nk**2 + gam) ** 2 / np.where(s2 > 0, s2**2, np.inf)
+        terms = nk * (gam / np.where(s2 > 0, s2, np.inf)) ** 2
     m_stat = np.cumsum(terms[::-1])[::-1]
-    q = chi2.ppf(0.99, np.arange(d, 0, -1))
+    q = chi2.ppf(0.99, np.arange(1, d + 1))
     level = -1
     for k in range(d):
         if m_stat[k] < q[k]:
             level = k
             break
     sem_levels = np.sqrt(s2 / np.maximum(nk - 1, 1))
-    converged = level >= 0 and nk[level] >= 8
+    usable = nk >= 8
+    converged = 0 <= level < d and bool(usable[level])
+    if converged:
+        # plateau check: no coarser level (with >= 8 blocks) may exceed the chosen estimate by
+        # more than twice its own uncertainty sem / sqrt(2 (n_k - 1)) -- short series whose
+        # blocks are still correlated fail here instead of reporting a too small error
+        for k in range(level + 1, d):
+            if not usable[k]:
+                break
+            if sem_levels[k] > sem_levels[level] + 2.0 * sem_levels[k] / math.sqrt(2 * (nk[k] - 1)):
+                converged = False
+                break
     if not converged:
-        usable = nk >= 4
-        level = int(np.argmax(np.where(usable, sem_levels, -np.inf)))
+        # conservative: the largest estimate over the levels with at least 8 blocks
+        cand = np.where(usable, sem_levels, -np.inf)
+        level = int(np.argmax(cand)) if usable.any() else 0
     # the blocks used the last 2**d samples: scale to the full series
     sem = float(sem_levels[level] * math.sqrt(n / n0))
+    # cross-check with the integrated autocorrelation time (Sokal's automatic window): blocking
+    # underestimates the error of short series, the windowed estimate less so; keep the larger
+    tau = integrated_time(x)
+    sem_acf = math.sqrt(var0 * tau / n0)
+    if sem_acf > sem:
+        sem = sem_acf
+    if n0 < 50 * tau:  # too short to know the correlation time well (Sokal; emcee's rule)
+        converged = False
     n_eff = var0 / sem**2 if sem > 0 else float(n0)
     return BlockAverage(mean, sem, n0, int(level), float(n_eff), bool(converged))
+
+
+def integrated_time(x: np.ndarray, c: float = 5.0) -> float:
+    """Integrated autocorrelation time (in samples) by Sokal's automatic windowing.
+
+    ``tau = 1 + 2 sum_{t=1}^{M} rho(t)`` with the smallest window ``M >= c tau(M)``; the
+    autocorrelation ``rho`` from an FFT.  ``tau = 1`` for uncorrelated samples.
+
+    References
+    ----------
+    A. Sokal, in Functional Integration (Springer, 1997); D. Foreman-Mackey et al., emcee.
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    n = x.size
+    if n < 4:
+        return 1.0
+    dev = x - x.mean()
+    f = np.fft.rfft(dev, n=2 * n)
+    acf = np.fft.irfft(f * np.conjugate(f))[:n]
+    if acf[0] <= 0:
+        return 1.0
+    rho = acf / acf[0]
+    taus = 2.0 * np.cumsum(rho) - 1.0
+    m = np.arange(n)
+    ok = m >= c * taus
+    w = int(np.argmax(ok)) if ok.any() else n - 1
+    return float(max(taus[w], 1.0))
 
 
 def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
