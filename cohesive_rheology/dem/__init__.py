@@ -78,7 +78,10 @@ def run(
     ranks : int
         MPI ranks (LAMMPS engine only).
     **kw
-        Engine-specific options, passed through.
+        Engine-specific options, passed through: builtin ``skin`` (Verlet skin, d),
+        ``sample_every`` (steps per sample), ``acc_every`` (stress accumulated every n-th step),
+        ``n_samples_target`` (see :func:`cohesive_rheology.dem.engine.run_builtin`); LAMMPS
+        see :func:`cohesive_rheology.dem.lammps.run_lammps`.
 
     Returns
     -------
