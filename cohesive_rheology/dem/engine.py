@@ -503,7 +503,7 @@ def run_builtin(
         bar = tqdm(total=round(limit, 6), unit="strain", desc=f"DEM phi={scene.phi:g} "
                    f"gamma_hat={scene.gamma_hat:.2g}", bar_format="{l_bar}{bar}| {n:.3f}/{total:.3f} "
                    "[{elapsed}<{remaining}{postfix}]")
-        bar.update(round(state.strain, 6))
+        bar.update(min(round(state.strain, 6), bar.total))
     t_shear0 = time.perf_counter()
     steps_at_start = state.steps
     last_ckpt = time.perf_counter()
@@ -520,7 +520,7 @@ def run_builtin(
             if acc[18] > 0:  # a short last chunk may hold no accumulated step
                 rows.append(obs.sample(state, acc, nbins))
             if bar is not None:
-                bar.update(state.strain - s_before)
+                bar.update(max(0.0, min(state.strain - s_before, bar.total - bar.n)))
                 if rows and len(rows) % 20 == 0:
                     st = rows[-1]["stress"]
                     p = np.trace(st) / 3.0
