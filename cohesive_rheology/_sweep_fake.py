@@ -16,7 +16,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["model_runner"]
+__all__ = ["model_runner", "crashing_runner"]
 
 
 def model_runner(point, checkpoint: Path | None, *, params: str = "hertz-vdw", mu: float = 0.1,
@@ -71,3 +71,13 @@ def model_runner(point, checkpoint: Path | None, *, params: str = "hertz-vdw", m
                code_version="model", extra_max_overlap=0.001,
                extra_resumed_from_checkpoint=resumed)
     return row
+
+
+def crashing_runner(point, checkpoint, *, crash_seed: int = 0, **kw):
+    """:func:`model_runner`, except that the worker process dies (``os._exit``, as after a
+    segfault or abort in the engine) for ``crash_seed``."""
+    import os
+
+    if point.scene.seed == crash_seed:
+        os._exit(134)
+    return model_runner(point, checkpoint, **kw)

@@ -504,19 +504,69 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
             for i, a in enumerate(args):
                 record(_execute(*a), len(args) - i - 1)
         else:
-            nw = workers or os.cpu_count() or 1
-            with cf.ProcessPoolExecutor(max_workers=min(nw, len(args))) as ex:
-                futs = {ex.submit(_execute, *a) for a in args}
-                while futs:
-                    finished, futs = cf.wait(futs, return_when=cf.FIRST_COMPLETED)
-                    running = sum(f.running() for f in futs)
-                    for f in finished:
-                        record(f.result(), running)
+            _run_pool(args, workers or os.cpu_count() or 1, record)
     finally:
         if bar is not None:
             bar.close()
         report.wall_time = time.perf_counter() - t0
     return report
+
+
+def _crash_row(a: tuple, why: str) -> dict[str, Any]:
+    point, ckpt, _runner, sweep_name, _kw = a
+    row: dict[str, Any] = dict(point.scene.to_dict())
+    row.update({"key": point.key, "sweep": sweep_name, "status": "failed", "failure": why,
+                "engine": point.engine, "seed": point.scene.seed,
+                "n_particles": point.scene.n_particles, "strain_target": point.strain,
+                "average_strain_target": point.average_strain,
+                "target_rel_err": point.target_rel_err, "max_strain": point.max_strain,
+                "resumed": bool(ckpt and Path(ckpt).exists()), "host": socket.gethostname(),
+                "finished": _now()})
+    return row
+
+
+def _run_pool(args: list[tuple], workers: int, record: Callable) -> None:
+    """Run ``_execute`` on a process pool, surviving workers that die (segfault, abort).
+
+    A worker that dies breaks the whole pool (``BrokenProcessPool``) and every unfinished
+    scene with it.  Those scenes are resubmitted to a fresh pool; a scene caught in a second
+    break is run alone in its own one-process pool, so that a scene that crashes the engine
+    every time is recorded as failed ("worker process died") and the others go on.
+    """
+    attempts: dict[str, int] = {}
+    queue = list(args)
+    while queue:
+        shared = [a for a in queue if attempts.get(a[0].key, 0) < 2]
+        alone = [a for a in queue if attempts.get(a[0].key, 0) >= 2]
+        queue = []
+        batches = ([(shared, min(workers, len(shared)))] if shared else []) + \
+            [([a], 1) for a in alone]
+        for batch, nw in batches:
+            broken = False
+            with cf.ProcessPoolExecutor(max_workers=nw) as ex:
+                futs = {ex.submit(_execute, *a): a for a in batch}
+                pending = set(futs)
+                while pending:
+                    finished, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                    running = sum(f.running() for f in pending)
+                    for f in finished:
+                        try:
+                            row = f.result()
+                        except cf.process.BrokenProcessPool:
+                            broken = True
+                            a = futs[f]
+                            attempts[a[0].key] = attempts.get(a[0].key, 0) + 1
+                            if nw == 1 and len(batch) == 1:
+                                record(_crash_row(a, "worker process died (the engine crashed:"
+                                                     " segfault/abort) twice, the second time "
+                                                     "running alone"), running)
+                            else:
+                                queue.append(a)
+                            continue
+                        record(row, running)
+            if broken and nw > 1:
+                # a fresh pool for the rest of this round, too
+                continue
 
 
 def campaign_cost(df) -> dict[str, float]:

@@ -207,3 +207,18 @@ def test_dask_scheduler(tmp_path):
     assert rep.ok == 5
     df = sw.read_results(s.output)
     assert df["key"].is_unique and len(df) == 5
+
+
+def test_a_crashing_worker_is_recorded_and_the_sweep_goes_on(tmp_path):
+    """A scene that kills its worker process (abort, as a numba segfault would) is failed;
+    the other scenes, broken with the pool, are rerun and finish."""
+    from cohesive_rheology._sweep_fake import crashing_runner
+
+    s = sw.load_sweep(write_toml(tmp_path))
+    rep = sw.run_sweep(s, workers=2, runner=crashing_runner, runner_kw={"crash_seed": 3},
+                       progress=False)
+    assert (rep.ok, rep.failed) == (4, 1)
+    df = sw.read_results(s.output)
+    bad = df[df["status"] == "failed"]
+    assert list(bad["seed"]) == [3] and "worker process died" in bad.iloc[0]["failure"]
+    assert df["key"].is_unique and len(df) == 5
