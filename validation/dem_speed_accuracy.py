@@ -11,12 +11,13 @@ one setting at a time is coarsened from a fine reference:
 For each run the script records p and eta with their block-averaged standard errors, the
 deviation from the reference, and the wall time, writes ``data/dem_speed_accuracy.csv`` (+ a
 JSON provenance sidecar) and ``docs/figures/dem_speed_accuracy.png``, and prints the cheapest
-setting of each kind whose deviation stays within the statistical error (2 sigma of the
-difference).
+setting of each kind whose deviation (with that of every finer setting) stays within the
+statistical error (3 sigma of the difference).  Every setting runs two seeds (independent
+packings), pooled.
 
 Usage::
 
-    python validation/dem_speed_accuracy.py            # quick: N = 500, strain 5 (~5 min)
+    python validation/dem_speed_accuracy.py            # quick: N = 500, strain 5, 2 seeds (~12 min)
     python validation/dem_speed_accuracy.py --full     # N up to 8000, strain 8 (hours)
 """
 
@@ -48,22 +49,42 @@ def base_scene(n: int) -> Scene:
                  bond=5e-4, n_particles=n, seed=11)
 
 
+SEEDS = (11, 12)
+NSIGMA = 3.0
+
+
 def one(sweep: str, setting: float, scene: Scene, strain: float, avg: float) -> dict:
+    """Run ``scene`` with each of :data:`SEEDS` (independent packings) and pool: the mean of
+    the seeds, its error from the block-averaged errors; the wall time is per run (mean)."""
     t0 = time.perf_counter()
     row = {"sweep": sweep, "setting": setting, **scene.to_dict()}
-    try:
-        r = run(scene, strain=strain, average_strain=avg, progress=False)
-    except DEMBlowUpError as exc:
-        row.update(failed=True, error=str(exc)[:200], wall_time=time.perf_counter() - t0)
-        print(f"  {sweep}={setting:g}: FAILED ({str(exc)[:90]}...)", flush=True)
-        return row
-    row.update(failed=False, error="", pressure=r.pressure, pressure_err=r.pressure_err,
-               stress_ratio=r.stress_ratio, stress_ratio_err=r.stress_ratio_err,
-               coordination=r.coordination, homogeneous=r.homogeneous, steps=r.steps,
-               wall_time=r.wall_time, shear_wall_time=r.extra["shear_wall_time"],
-               particle_steps_per_s=r.particle_steps_per_s)
-    print(f"  {sweep}={setting:g}: p={r.pressure:.4g}±{r.pressure_err:.2g} "
-          f"eta={r.stress_ratio:.4f}±{r.stress_ratio_err:.3f} wall={r.wall_time:.1f}s", flush=True)
+    row["seed"] = "+".join(str(s) for s in SEEDS)
+    res = []
+    for seed in SEEDS:
+        try:
+            res.append(run(scene.replace(seed=seed), strain=strain, average_strain=avg,
+                           progress=False))
+        except DEMBlowUpError as exc:
+            row.update(failed=True, error=str(exc)[:200],
+                       wall_time=(time.perf_counter() - t0) / len(SEEDS))
+            print(f"  {sweep}={setting:g}: FAILED ({str(exc)[:90]}...)", flush=True)
+            return row
+    k = len(res)
+    pool = {}
+    for q in ("pressure", "stress_ratio"):
+        pool[q] = float(np.mean([getattr(r, q) for r in res]))
+        pool[q + "_err"] = float(math.sqrt(sum(getattr(r, q + "_err") ** 2 for r in res)) / k)
+        pool[q + "_seed_spread"] = float(np.std([getattr(r, q) for r in res], ddof=1))
+    row.update(failed=False, error="", **pool,
+               coordination=float(np.mean([r.coordination for r in res])),
+               homogeneous=all(bool(r.homogeneous) for r in res),
+               converged=all(r.converged for r in res), steps=res[0].steps,
+               wall_time=float(np.mean([r.wall_time for r in res])),
+               shear_wall_time=float(np.mean([r.extra["shear_wall_time"] for r in res])),
+               particle_steps_per_s=float(np.mean([r.particle_steps_per_s for r in res])))
+    print(f"  {sweep}={setting:g}: p={row['pressure']:.4g}±{row['pressure_err']:.2g} "
+          f"eta={row['stress_ratio']:.4f}±{row['stress_ratio_err']:.3f} "
+          f"wall/run={row['wall_time']:.1f}s", flush=True)
     return row
 
 
@@ -81,13 +102,14 @@ def add_errors(rows: list[dict], ref: dict) -> None:
 
 def cheapest(dt_rows: list[dict], sm_rows: list[dict], n_rows: list[dict]) -> dict:
     """Per sweep, the cheapest setting that, with every finer one, keeps p and eta within
-    2 sigma (combined standard error) of the reference.  Rows are ordered fine to coarse
+    NSIGMA (= 3) combined standard errors of the reference (3, not 2: each sweep makes about
+    ten comparisons).  Rows are ordered fine to coarse
     (N: the reference, the largest, last)."""
     verdict = {}
     for name, rr in (("dt_fraction", dt_rows), ("s_max", sm_rows), ("n_particles", n_rows[::-1])):
         best = rr[0]["setting"]
         for r in rr[1:]:
-            if r.get("failed") or r["pressure_dev_sigma"] > 2.0 or r["stress_ratio_dev_sigma"] > 2.0:
+            if r.get("failed") or r["pressure_dev_sigma"] > NSIGMA or r["stress_ratio_dev_sigma"] > NSIGMA:
                 break
             best = r["setting"]
         verdict[name] = best
@@ -177,8 +199,10 @@ def main(argv: list[str] | None = None) -> int:
         "base_scene": base_scene(n0).to_dict(),
         "references": {"dt_fraction": 1 / 200, "s_max": 0.25, "n_particles": ns[-1]},
         "cheapest_within_2sigma": verdict,
-        "verdict_rule": "cheapest setting that, with every finer one, keeps p and eta within 2 "
-                        "sigma of the reference (sigma: combined block-averaging errors)",
+        "verdict_rule": "cheapest setting that, with every finer one, keeps p and eta within 3 "
+                        "sigma of the reference (sigma: combined block-averaging errors of the "
+                        "seed-pooled means)",
+        "seeds": list(SEEDS),
         "wall_time_s": wall_runs,
         "machine": platform.platform(),
         "python": sys.version.split()[0],
@@ -201,9 +225,9 @@ def main(argv: list[str] | None = None) -> int:
             x = [r["wall_time"] for r in good if r is not ref]
             y = [max(r[q + "_dev"], 1e-5) for r in good if r is not ref]
             ax.loglog(x, y, m, color=c, mfc="none", label=f"|error| of {'p' if q == 'pressure' else 'eta'}")
-            stat = [2 * math.hypot(r[q + "_err"], ref[q + "_err"]) / abs(ref[q])
+            stat = [NSIGMA * math.hypot(r[q + "_err"], ref[q + "_err"]) / abs(ref[q])
                     for r in good if r is not ref]
-            ax.loglog(x, stat, "_", color=c, ms=12, label=f"2 sigma statistical ({'p' if q == 'pressure' else 'eta'})")
+            ax.loglog(x, stat, "_", color=c, ms=12, label=f"3 sigma statistical ({'p' if q == 'pressure' else 'eta'})")
         for r in good:
             if r is ref:
                 continue
@@ -214,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
                 ax.text(0.98, 0.96, f"{label(r['setting'])}: blow-up detected (run stopped)",
                         transform=ax.transAxes, fontsize=8, color="k", ha="right", va="top")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xlabel("wall time of the run (s)")
+        ax.set_xlabel("wall time per run (s)")
         ax.set_ylabel("relative deviation from the reference")
         ax.set_title(f"{name} (reference {label(ref['setting'])}); cheapest OK: "
                      f"{label(verdict[name]) if verdict[name] is not None else 'none'}", fontsize=9)
@@ -227,7 +251,7 @@ def main(argv: list[str] | None = None) -> int:
     FIG.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIG, dpi=120)
     print(f"wrote {DATA}, {META}, {FIG}")
-    print("cheapest settings that (with all finer ones) keep p and eta within 2 sigma of the "
+    print("cheapest settings that (with all finer ones) keep p and eta within 3 sigma of the "
           "reference:")
     for k, v in verdict.items():
         print(f"  {k}: {v}")
