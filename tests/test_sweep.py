@@ -6,7 +6,6 @@ tests take seconds; the kill test really kills a sweep process with SIGKILL mid-
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -14,7 +13,6 @@ import textwrap
 import time
 from pathlib import Path
 
-import pandas as pd
 import pytest
 
 from cohesive_rheology import sweep as sw

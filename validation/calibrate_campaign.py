@@ -110,7 +110,8 @@ def main() -> int:
         files_n = sorted(set(df.loc[df["n_particles"] == n, "source_file"]))
         name = " + ".join(str(Path(f).relative_to(ROOT)) for f in files_n)
         fit = cal.calibrate(df, base, dataset=name, on_missing="skip", n_particles=n)
-        print(f"--- N = {n}"); print(fit.summary())
+        print(f"--- N = {n}")
+        print(fit.summary())
         fit.save(fit_path(n))
         free[n] = fit
     # the completion of Table I: the largest N whose inertial and critical steps both worked
@@ -120,7 +121,8 @@ def main() -> int:
     name_c = " + ".join(str(Path(f).relative_to(ROOT)) for f in files_c)
     comp = cal.calibrate(df, base, dataset=name_c, on_missing="skip", n_particles=n_c,
                          steps=("inertial", "critical"), fixed=TABLE_I_HELD)
-    print("--- Table I completion"); print(comp.summary())
+    print("--- Table I completion")
+    print(comp.summary())
     comp.save(COMPLETION)
     cal.write_parameter_rows(cal.parameter_rows(comp, base), ROWS)
     print(f"wrote {FITS}/*.json and {ROWS}")
@@ -134,7 +136,8 @@ def main() -> int:
         by_mu[mu] = cal.calibrate(
             sub, cr.parameter_set("hookean-vdw", mu), on_missing="skip", steps=("inertial",),
             dataset=" + ".join(str(Path(f).relative_to(ROOT)) for f in files_m))
-        print(f"--- mu = {mu}"); print(by_mu[mu].summary())
+        print(f"--- mu = {mu}")
+        print(by_mu[mu].summary())
         by_mu[mu].save(FITS / f"hookean-vdw-mu{mu:g}-N500.json")
     costs, tot = cost_table(df)
     paper_ps, paper_desc = paper_campaign_particle_steps()

@@ -35,10 +35,12 @@ def main():
                 fc.errorbar(ax, o["gamma_hat"], o["pressure"], o["pressure_err"],
                             color=col[phi], mfc="none", fmt="s",
                             label=f"phi={phi:g}, N={fc.N_OTHER}")
-            fc.model_lines(ax, lambda x, ps: cr.pressure(phi, x, bo, ps), g, fitted, table,
+            fc.model_lines(ax, lambda x, ps, phi=phi, bo=bo: cr.pressure(phi, x, bo, ps), g, fitted, table,
                            note, col[phi])
-        ax.set_xscale("log"); ax.set_yscale("log")
-        ax.set_xlabel(r"$\hat\gamma$"); ax.set_ylim(1e-8, 1e-1)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(r"$\hat\gamma$")
+        ax.set_ylim(1e-8, 1e-1)
         fc.title(ax, f"Bo* = {bo:g}, N = 500", len(sub))
         fc.style_legend(ax, note, ncol=2)
     axes[0].set_ylabel("p d / k")

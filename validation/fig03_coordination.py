@@ -21,7 +21,9 @@ def main():
             s = sub[np.isclose(sub["bond"].astype(float), bo)].sort_values("gamma_hat")
             fc.errorbar(ax, s["gamma_hat"], s["coordination"], s.get("coordination_err",
                         0 * s["coordination"]), color=col[bo], label=f"Bo*={bo:g}", fmt="o-")
-        ax.set_xscale("log"); ax.set_xlabel(r"$\hat\gamma$"); ax.set_ylabel("Z")
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$\hat\gamma$")
+        ax.set_ylabel("Z")
         fc.title(ax, f"phi = {phi}", len(sub))
         if bonds:
             ax.legend(fontsize=7)
@@ -38,7 +40,8 @@ def main():
                     label=f"Bo*={bo:g}")
             n_c += len(s)
         ax.legend(fontsize=7)
-    ax.set_xscale("log"); ax.set_xlabel(r"$\hat\gamma/\sqrt{Bo^*}$")
+    ax.set_xscale("log")
+    ax.set_xlabel(r"$\hat\gamma/\sqrt{Bo^*}$")
     ax.set_ylabel("Z - Z(Bo*=0)")
     fc.title(ax, "collapse, phi = 0.59 (Z(Bo*=0) interpolated in log gamma_hat)", n_c)
     fc.save(fig, "fig03_coordination.png")

@@ -42,8 +42,10 @@ def main():
             ax.legend(fontsize=7)
         lim = np.array([1e-7, 1e-1])
         ax.plot(lim, lim, "k-", lw=1)
-        ax.set_xscale("log"); ax.set_yscale("log")
-        ax.set_xlabel(f"model {name} (fitted constants)"); ax.set_ylabel("DEM p d/k")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(f"model {name} (fitted constants)")
+        ax.set_ylabel("DEM p d/k")
         fc.title(ax, f"({'ab'[term == 'quasistatic']}) {name} collapse, mu = 0.1", n)
     fc.save(fig, "fig06_regime_collapse.png")
 

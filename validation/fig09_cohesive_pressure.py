@@ -35,7 +35,9 @@ def main():
             ax.plot(phi, cr.p_cohesive_1(phi, 1.0, ps.phi_c, ps.phi_a, ps.alpha_coh1), ls,
                     color="k", lw=1.2, label=f"Eq. (11), {lab}: phi_a={ps.phi_a:.3f}, "
                     f"alpha_coh1={ps.alpha_coh1:.3g}, phi_c={ps.phi_c:.3f}")
-    ax.set_yscale("log"); ax.set_xlabel("phi"); ax.set_ylabel("(p d/k) / Bo*")
+    ax.set_yscale("log")
+    ax.set_xlabel("phi")
+    ax.set_ylabel("(p d/k) / Bo*")
     ax.legend(fontsize=6)
     fc.title(ax, "Fig. 9: cohesive regime, mu = 0.1", n)
     fc.save(fig, "fig09_cohesive_pressure.png")

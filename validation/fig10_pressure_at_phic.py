@@ -28,13 +28,15 @@ def main():
         if len(o):
             fc.errorbar(ax, o["gamma_hat"], o["pressure"], o["pressure_err"], color=col[bo],
                         mfc="none", fmt="s", label=f"Bo*={bo:g}, N={fc.N_OTHER}")
-        fc.model_lines(ax, lambda x, ps: cr.pressure(0.614, x, bo, ps), g, fitted, table, note,
+        fc.model_lines(ax, lambda x, ps, bo=bo: cr.pressure(0.614, x, bo, ps), g, fitted, table, note,
                        col[bo])
         ax.axvline(0.1 * np.sqrt(bo), color=col[bo], lw=0.5, ls=":") if bo > 0 else None
-    ax.set_xscale("log"); ax.set_yscale("log")
-    ax.set_xlabel(r"$\hat\gamma$ (dotted: $\alpha_4\sqrt{Bo^*}$)"); ax.set_ylabel("p d/k")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\hat\gamma$ (dotted: $\alpha_4\sqrt{Bo^*}$)")
+    ax.set_ylabel("p d/k")
     fc.style_legend(ax, note, ncol=2)
-    fc.title(ax, f"Fig. 10: phi = 0.614, mu = 0.1; filled N = 500, open N = 2000", len(sub))
+    fc.title(ax, "Fig. 10: phi = 0.614, mu = 0.1; filled N = 500, open N = 2000", len(sub))
     fc.save(fig, "fig10_pressure_at_phic.png")
 
 

@@ -24,9 +24,11 @@ def main():
             if len(s):
                 fc.errorbar(ax, s["gamma_hat"], s["stress_ratio"], s["stress_ratio_err"],
                             color=col[phi], label=f"phi={phi:g}")
-            fc.model_lines(ax, lambda x, ps: cr.stress_ratio(phi, x, bo, ps), g, fitted, table,
+            fc.model_lines(ax, lambda x, ps, phi=phi, bo=bo: cr.stress_ratio(phi, x, bo, ps), g, fitted, table,
                            note, col[phi])
-        ax.set_xscale("log"); ax.set_xlabel(r"$\hat\gamma$"); ax.set_ylim(0, 1.5)
+        ax.set_xscale("log")
+        ax.set_xlabel(r"$\hat\gamma$")
+        ax.set_ylim(0, 1.5)
         fc.title(ax, f"Bo* = {bo:g}, N = 500", len(sub))
         fc.style_legend(ax, note, ncol=2)
     axes[0].set_ylabel(r"$\eta = \tau/p$")

@@ -31,7 +31,9 @@ def main():
             ax.plot(xi, cr.eta_hard(xi, 0.0, ps.alpha_1, ps.I_0, ps.beta_1), ls, color="k",
                     label=f"{lab}: alpha_1={ps.alpha_1:.3g}, I_0={ps.I_0:.3g}, "
                           f"beta_1={ps.beta_1:.3g}")
-    ax.set_xscale("log"); ax.set_xlabel("I"); ax.set_ylabel(r"$\eta+\eta_{soft}-\eta_s$")
+    ax.set_xscale("log")
+    ax.set_xlabel("I")
+    ax.set_ylabel(r"$\eta+\eta_{soft}-\eta_s$")
     ax.legend(fontsize=7)
     fc.title(ax, "Fig. 12: stress-ratio collapse, Bo* = 0, mu = 0.1", len(nc))
     fc.save(fig, "fig12_stress_ratio_collapse.png")

@@ -14,7 +14,6 @@ A figure for which no DEM rows exist yet draws the model lines only and says so 
 
 from __future__ import annotations
 
-import dataclasses
 import glob
 import sys
 from pathlib import Path
