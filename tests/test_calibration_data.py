@@ -1,0 +1,63 @@
+"""Integrity of the committed DEM dataset (data/dem/*.csv) and fits (data/fits/*.json)."""
+
+from __future__ import annotations
+
+import glob
+import math
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CSVS = sorted(f for f in glob.glob(str(ROOT / "data" / "dem" / "*.csv")) if "dryrun" not in f)
+FITS = sorted(glob.glob(str(ROOT / "data" / "fits" / "*.json")))
+
+
+@pytest.mark.parametrize("path", CSVS, ids=[Path(p).name for p in CSVS])
+def test_sweep_csv_has_provenance(path):
+    from cohesive_rheology.sweep import PROVENANCE_COLUMNS
+
+    df = pd.read_csv(path)
+    assert len(df)
+    for c in ("key", "sweep", "status", "failure", "engine", "code_version", "seed",
+              "n_particles", "strain_target", "wall_time", "cpu_time"):
+        assert c in PROVENANCE_COLUMNS and c in df.columns, c
+    assert df["key"].is_unique
+    assert set(df["status"]) <= {"ok", "failed"}
+    bad = df[df["status"] == "failed"]
+    assert bad["failure"].astype(str).str.len().gt(0).all()
+    ok = df[df["status"] == "ok"]
+    assert (ok["pressure"] > 0).all() and ok["pressure_err"].map(math.isfinite).all()
+    # the sweep definition that produced it sits beside it
+    assert Path(path).with_suffix(".toml").exists()
+
+
+@pytest.mark.parametrize("path", FITS, ids=[Path(p).name for p in FITS])
+def test_fit_files_load(path):
+    pytest.importorskip("lmfit")
+    from cohesive_rheology.calibration import CalibrationResult, fitted_parameter_set
+
+    fit = CalibrationResult.load(path)
+    ps = fitted_parameter_set(fit)
+    for n, (v, e, step) in fit.fitted.items():
+        assert getattr(ps, n) == v
+        assert ps.sources[n].startswith("fitted: data/dem/")
+
+
+def test_table_i_completion_completes_the_hookean_set():
+    """The completion fit fills alpha_inert and alpha_coh2: every Hookean closure works."""
+    pytest.importorskip("lmfit")
+    import cohesive_rheology as cr
+    from cohesive_rheology.calibration import fitted_parameter_set
+
+    path = ROOT / "data" / "fits" / "hookean-vdw-mu0.1-tableI-completion.json"
+    if not path.exists():
+        pytest.skip("no completion fit committed yet")
+    ps = fitted_parameter_set(path)
+    assert ps.complete, ps.missing_names
+    assert cr.pressure(0.58, 1e-4, 1e-4, ps) > 0
+    assert cr.stress_ratio(0.58, 1e-4, 1e-4, ps) > 0
+    table = cr.parameter_set("hookean-vdw", 0.1)
+    for n in ("phi_c", "chi", "eps", "alpha_qs", "alpha_int"):
+        assert getattr(ps, n) == getattr(table, n)       # Table I constants held
