@@ -97,6 +97,42 @@ def failures_table(df: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def _ve(fit: cal.CalibrationResult, step: str, name: str) -> str:
+    st = fit.steps.get(step)
+    if st is None or name not in st.values:
+        return "not fitted"
+    v, e = cal._fmt(st.values[name], st.stderr.get(name))
+    return f"{v} ± {e}" if e else v
+
+
+def summary_lines(free, sizes, comp, n_c) -> list[str]:
+    out = []
+    for n in sizes:
+        f = free[n]
+        qs = f.steps.get("quasistatic")
+        chk = ""
+        if qs is not None and "phi_c_free" in qs.checks and "phi_c" in qs.checks["phi_c_free"]:
+            c = qs.checks["phi_c_free"]
+            chk = (f"; the quasistatic data alone give phi_c = {c['phi_c']:.4f} ± "
+                   f"{(c['stderr'] or float('nan')):.4f}")
+        out.append(f"- N = {n}: phi_c = {_ve(f, 'inertial', 'phi_c')}, chi = "
+                   f"{_ve(f, 'inertial', 'chi')}, alpha_inert = "
+                   f"{_ve(f, 'inertial', 'alpha_inert')} (Eq. 9){chk}; eps = "
+                   f"{_ve(f, 'quasistatic', 'eps')}; alpha_int = {_ve(f, 'critical', 'alpha_int')},"
+                   f" alpha_coh2 = {_ve(f, 'critical', 'alpha_coh2')}; phi_a = "
+                   f"{_ve(f, 'cohesive', 'phi_a')}, alpha_coh1 = {_ve(f, 'cohesive', 'alpha_coh1')}"
+                   f"; eta_s = {_ve(f, 'stress', 'eta_s')}; alpha_3 = "
+                   f"{_ve(f, 'stress_cohesive', 'alpha_3')}, alpha_4 = "
+                   f"{_ve(f, 'stress_cohesive', 'alpha_4')}.")
+    out.append("- Table I: phi_c = 0.614 ± 0.001, chi = 2.08 ± 0.02, eps = 1.00 ± 0.01, "
+               "alpha_int = 0.15, phi_a = 0.45 ± 0.01, alpha_coh1 = 0.15, eta_s = 0.268, "
+               "alpha_3 = 0.23, alpha_4 = 0.1.")
+    out.append(f"- Table I completed (N = {n_c}, other constants held): alpha_inert = "
+               f"{_ve(comp, 'inertial', 'alpha_inert')}, alpha_coh2 = "
+               f"{_ve(comp, 'critical', 'alpha_coh2')}.")
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--figures", action="store_true", help="also redraw docs/figures/fig*.png")
@@ -237,6 +273,8 @@ def main() -> int:
           failures_table(df), "",
           "Rows excluded by `good_points`: "
           + "; ".join(f"N = {n}: {free[n].excluded or 'none'}" for n in sizes) + ".", "",
+          "## Summary", "",
+          *summary_lines(free, sizes, comp, n_c), "",
           "## Ours against Table I (mu = 0.1)", "",
           "Free fits (every constant of the steps fitted) for each system size, against "
           "Table I.  Differences in units of the combined standard error "
