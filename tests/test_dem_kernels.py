@@ -153,14 +153,33 @@ def energy_error(dt_fraction: float, steps: int) -> float:
 
 
 def test_energy_conserved_elastic_frictionless():
-    # e = 1, mu = 0, no cohesion, no shear: velocity Verlet conserves energy to O(dt^2),
-    # without drift over 1e5 steps.
-    err = energy_error(1 / 50, 100_000)
-    assert err < 2e-3
-    # the integrator's order: halving dt over the same physical time cuts the error ~4x
-    err_half = energy_error(1 / 100, 100_000)
-    err_coarse = energy_error(1 / 50, 50_000)
-    assert 2.0 < err_coarse / err_half < 8.0
+    # e = 1, mu = 0, no cohesion, no shear: velocity Verlet keeps the energy of a many-body
+    # system without drift over 1e5 steps
+    assert energy_error(1 / 50, 100_000) < 2e-3
+
+
+def collision_energy_error(dt_fraction: float, gap: float, v: float = 0.1, L: float = 8.0) -> float:
+    sc = Scene(restitution=1.0, mu=0.0, gamma_hat=1e-3, dt_fraction=dt_fraction, **BIG)
+    pos = np.array([[L / 2 - 0.5 - gap / 2, L / 2, L / 2], [L / 2 + 0.5 + gap / 2, L / 2, L / 2]])
+    vel = np.array([[v / 2, 0, 0], [-v / 2, 0, 0]])
+    st = make_state(sc, pos, vel, box_length=L, gdot=0.0)
+    prm = kernel_params(sc)
+    acc = np.zeros(K.N_ACC)
+    e0 = total_energy(st, sc)
+    worst = 0.0
+    for _ in range(int((gap / v + 2 * sc.t_c) / sc.dt)):
+        advance(st, prm, sc.dt, 1, acc)
+        worst = max(worst, abs(total_energy(st, sc) - e0) / e0)
+    return worst
+
+
+def test_energy_error_is_second_order_in_dt():
+    # The integrator's order: the largest energy error during an elastic collision, averaged over
+    # the phase of the contact onset within a step (17 initial gaps), falls 4x per halving of dt.
+    gaps = np.linspace(0.01, 0.05, 17)
+    errs = [np.mean([collision_energy_error(f, g) for g in gaps]) for f in (1 / 25, 1 / 50, 1 / 100)]
+    assert errs[0] / errs[1] == pytest.approx(4.0, rel=0.15)
+    assert errs[1] / errs[2] == pytest.approx(4.0, rel=0.15)
 
 
 def test_lees_edwards_velocity_jump_in_relative_velocity():

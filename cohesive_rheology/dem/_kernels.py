@@ -250,6 +250,32 @@ def build_neighbor_list(
                                     new_hist[m, 2] = h2
                                 m += 1
                         j = nxt[j]
+        # order the row by distance: touching pairs first, so that the contact branch of the
+        # force loop is taken in runs (fewer mispredictions)
+        if m <= cap:
+            r0 = new_start[i]
+            for a in range(r0 + 1, m):
+                ja = new_j[a]
+                ha0 = new_hist[a, 0]
+                ha1 = new_hist[a, 1]
+                ha2 = new_hist[a, 2]
+                ex, ey, ez = min_image(xi - pos[ja, 0], yi - pos[ja, 1], zi - pos[ja, 2], L, offset)
+                ka = ex * ex + ey * ey + ez * ez
+                b = a - 1
+                while b >= r0:
+                    jb = new_j[b]
+                    ex, ey, ez = min_image(xi - pos[jb, 0], yi - pos[jb, 1], zi - pos[jb, 2], L, offset)
+                    if ex * ex + ey * ey + ez * ez <= ka:
+                        break
+                    new_j[b + 1] = jb
+                    new_hist[b + 1, 0] = new_hist[b, 0]
+                    new_hist[b + 1, 1] = new_hist[b, 1]
+                    new_hist[b + 1, 2] = new_hist[b, 2]
+                    b -= 1
+                new_j[b + 1] = ja
+                new_hist[b + 1, 0] = ha0
+                new_hist[b + 1, 1] = ha1
+                new_hist[b + 1, 2] = ha2
     new_start[n] = m
     return m
 
