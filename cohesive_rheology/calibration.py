@@ -36,7 +36,10 @@ a = p_inert + p_coh,1, b = p_int + p_coh,2) branch a controls p with weight b/(a
 with weight a/(a+b), split inside each branch in proportion to its terms.  The shares are in
 [0, 1] and sum to 1; :func:`cohesive_rheology.closures.regime` is their arg-max.  A point enters
 the fit of a term when its share is at least ``min_share`` (default 0.8), so the neglected terms
-bias the fitted pressure by at most 1 - min_share.
+bias the fitted pressure by at most 1 - min_share.  Note what this implies for Eq. (11): a
+cohesive point is dominated by p_coh,1 only where p_coh,1 << p_int + p_coh,2, and since
+p_coh,1 ~ Bo* while p_coh,2 ~ Bo*^(eps/(eps+chi)) ~ Bo*^0.33, large Bo* (1e-2) pushes the cohesive
+points into the p_coh,2 branch; phi_a and alpha_coh,1 need moderate Bo* and low phi.
 
 The reference starts from ``base`` (e.g. Table I).  A constant the base lacks (alpha_inert,
 alpha_coh,2 of the transcribed Table I) is not guessed: for step 1 the first selection is the
