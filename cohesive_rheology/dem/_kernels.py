@@ -19,6 +19,11 @@ Conventions
   ``|F_t| <= mu |F_n|`` with F_n the contact force of Eq. (1); u_t is projected onto the
   tangent plane every step.  Cohesion: vdW Eq. (3), saturated below s_min and cut at s_max, or
   Rognon Eq. (4) in contact.
+* Memory safety: the kernels are compiled without bounds checking, so every kernel that
+  indexes with a stored or computed index checks its inputs first (array lengths, the CSR row
+  starts, the positions a cell index is computed from) and raises ``ValueError`` or returns a
+  status instead of writing out of bounds; a kernel never writes beyond an array's capacity
+  (a full pair list reports the capacity it needs, no pair is dropped).
 * Compiled with ``cache=True``, ``error_model="numpy"`` (no zero-division checks) and
   ``fastmath={"contract"}`` (fused multiply-add only: no reassociation, IEEE NaN/inf kept), so
   runs are bit-reproducible on one machine.
@@ -58,6 +63,13 @@ OK = 0
 NEED_CAPACITY = 1
 OVERLAP_BLOWUP = 2
 VELOCITY_BLOWUP = 3
+#: a position is not finite or lies outside [0, L]^3 (the particle index is returned instead of
+#: a capacity); no cell index is computed from it
+BAD_POSITION = 4
+
+# float state ``sf`` of run_steps: [time, LE offset, time of last build, max speed,
+# max displacement since build, step counter]
+N_SF = 6
 
 # accumulator layout: [0:9] contact virial sum(r_ij F_ij) (row-major), [9:18] kinetic sum(m c c),
 # [18] number of accumulated steps
@@ -167,6 +179,22 @@ def wrap_positions(pos, L, offset):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _check_csr(start, n, cap):
+    """Raise ``ValueError`` unless ``start`` is a valid CSR row-start array of ``n`` rows into
+    arrays of length ``cap`` (``start[0] = 0``, non-decreasing, ``start[n] <= cap``): every
+    ``k`` in ``range(start[i], start[i + 1])`` is then a valid index."""
+    if start.shape[0] < n + 1:
+        raise ValueError("pair list: the row-start array must have N + 1 entries")
+    if start[0] != 0:
+        raise ValueError("pair list: row starts must begin at 0")
+    for i in range(n):
+        if start[i + 1] < start[i]:
+            raise ValueError("pair list: row starts must be non-decreasing")
+    if start[n] > cap:
+        raise ValueError("pair list: row starts point beyond the pair arrays (capacity)")
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def build_neighbor_list(
     pos, L, offset, r_list, ncell, head, nxt, stamp,
     old_start, old_j, old_hist, new_start, new_j, new_hist,
@@ -174,12 +202,27 @@ def build_neighbor_list(
     """Half Verlet list of pairs within ``r_list`` from a cell list, O(N).
 
     History of pairs already in the old list is copied over.  Returns the number of pairs;
-    if it exceeds the capacity of ``new_j`` nothing beyond capacity is written and the caller
-    must enlarge the arrays and build again.
+    if it exceeds the capacity of ``new_j``/``new_hist`` nothing beyond capacity is written and
+    the caller must enlarge the arrays and build again.  Returns ``-1 - i`` (nothing built)
+    if particle ``i`` has a position that is not finite or lies outside ``[0, L]^3``: a cell
+    index computed from it would point outside the cell arrays.  Raises ``ValueError`` if the
+    arrays do not have the lengths the list needs.
     """
     n = pos.shape[0]
-    cs = L / ncell
+    if ncell < 1 or not (L > 0.0) or not (r_list > 0.0):
+        raise ValueError("build_neighbor_list: need ncell >= 1, L > 0 and r_list > 0")
     nc3 = ncell * ncell * ncell
+    if head.shape[0] < nc3 or stamp.shape[0] < nc3 or nxt.shape[0] < n:
+        raise ValueError("build_neighbor_list: cell arrays shorter than ncell**3 (head, stamp) or N (nxt)")
+    if new_start.shape[0] < n + 1:
+        raise ValueError("build_neighbor_list: new row-start array shorter than N + 1")
+    _check_csr(old_start, n, min(old_j.shape[0], old_hist.shape[0]))
+    cs = L / ncell
+    for i in range(n):
+        # positions must be finite and in the box (NaN fails every comparison)
+        if not (pos[i, 0] >= 0.0 and pos[i, 0] <= L and pos[i, 1] >= 0.0 and pos[i, 1] <= L
+                and pos[i, 2] >= 0.0 and pos[i, 2] <= L):
+            return -1 - i
     for c in range(nc3):
         head[c] = -1
         stamp[c] = -1
@@ -197,7 +240,7 @@ def build_neighbor_list(
         nxt[i] = head[c]
         head[c] = i
     rl2 = r_list * r_list
-    cap = new_j.shape[0]
+    cap = min(new_j.shape[0], new_hist.shape[0])
     m = 0
     for i in range(n):
         new_start[i] = m
@@ -281,6 +324,25 @@ def build_neighbor_list(
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, prm, force, torque, acc):
+    """Raise ``ValueError`` unless the arrays the force loop indexes have consistent
+    lengths: per-particle arrays of N rows and 3 columns, a valid CSR list into ``nl_j`` and
+    ``hist``, a full parameter vector and a stress accumulator of :data:`N_ACC` entries.
+    (Partner indices ``nl_j`` come from :func:`build_neighbor_list` or a validated checkpoint.)"""
+    n = pos.shape[0]
+    if pos.shape[1] < 3 or hist.shape[1] < 3:
+        raise ValueError("positions and history need 3 columns")
+    if (vel.shape[0] != n or omega.shape[0] != n or force.shape[0] != n or torque.shape[0] != n
+            or vel.shape[1] < 3 or omega.shape[1] < 3 or force.shape[1] < 3 or torque.shape[1] < 3):
+        raise ValueError("vel, omega, force and torque must have shape (N, 3) like pos")
+    if prm.shape[0] < N_PRM:
+        raise ValueError("parameter vector shorter than N_PRM (use make_params)")
+    if acc.shape[0] < N_ACC:
+        raise ValueError("stress accumulator shorter than N_ACC = 19")
+    _check_csr(nl_start, n, min(nl_j.shape[0], hist.shape[0]))
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def compute_forces(
     pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
     force, torque, acc, do_acc,
@@ -289,8 +351,10 @@ def compute_forces(
 
     ``update_hist``: advance the tangential springs by ``v_t dt`` (a time step) or only read
     them (a measurement).  ``do_acc``: add the contact virial ``sum r_ij F_ij`` to ``acc[0:9]``.
-    ``force`` and ``torque`` are overwritten.
+    ``force`` and ``torque`` are overwritten.  Raises ``ValueError`` if the arrays are
+    inconsistent (see :func:`_check_pair_arrays`).
     """
+    _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, prm, force, torque, acc)
     for i in range(pos.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
@@ -499,10 +563,36 @@ def run_steps(
     Returns
     -------
     status, steps_done, n_rebuilds, needed_capacity, max_delta
-        ``status`` is OK, NEED_CAPACITY (enlarge ``nl_j``/``hist`` to ``needed_capacity``
-        and call again; the state is consistent), OVERLAP_BLOWUP or VELOCITY_BLOWUP.
+        ``status`` is OK, NEED_CAPACITY (enlarge ``nl_j``/``hist`` and the build arrays
+        ``nb_j``/``nb_hist`` to ``needed_capacity`` and call again; the state is consistent
+        and no pair was dropped), OVERLAP_BLOWUP, VELOCITY_BLOWUP (a speed above
+        ``vel_limit`` or not finite: ``sf[3]`` is then ``inf``) or BAD_POSITION (a position
+        not finite or outside the box at a list build; ``needed_capacity`` is then the
+        particle's index).
+
+    Raises
+    ------
+    ValueError
+        If the arrays do not have the lengths the kernel indexes (``sf`` of :data:`N_SF`
+        entries, e.g. a checkpoint from an older layout; cell arrays for ``ncell``; build
+        arrays), before anything is written.
     """
     n = pos.shape[0]
+    if sf.shape[0] < N_SF:
+        raise ValueError("run_steps: sf must hold N_SF = 6 entries [time, offset, t_build, "
+                         "max speed, max displacement, step counter]")
+    _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, prm, force, torque, acc)
+    if disp.shape[0] != n or disp.shape[1] < 3:
+        raise ValueError("run_steps: disp must have shape (N, 3)")
+    if nb_start.shape[0] < n + 1 or nb_hist.shape[1] < 3:
+        raise ValueError("run_steps: build arrays nb_start (N + 1) / nb_hist (cap, 3) too small")
+    nc3 = ncell * ncell * ncell
+    if ncell < 1 or head.shape[0] < nc3 or stamp.shape[0] < nc3 or nxt.shape[0] < n:
+        raise ValueError("run_steps: cell arrays shorter than ncell**3 (head, stamp) or N (nxt)")
+    if acc_every < 1:
+        raise ValueError("run_steps: acc_every must be >= 1")
+    # pairs the list can hold: the build writes into nb_*, the copy into nl_j / hist
+    cap = min(min(nl_j.shape[0], hist.shape[0]), min(nb_j.shape[0], nb_hist.shape[0]))
     mass = prm[P_MASS]
     inv_m = 1.0 / mass
     inv_i = 1.0 / prm[P_INERTIA]
@@ -524,7 +614,9 @@ def run_steps(
                 pos, L, sf[1], r_list, ncell, head, nxt, stamp,
                 nl_start, nl_j, hist, nb_start, nb_j, nb_hist,
             )
-            if m > nl_j.shape[0]:
+            if m < 0:
+                return BAD_POSITION, step, rebuilds, -1 - m, max_delta
+            if m > cap:
                 return NEED_CAPACITY, step, rebuilds, m, max_delta
             for i in range(n + 1):
                 nl_start[i] = nb_start[i]
@@ -566,6 +658,8 @@ def run_steps(
             q = cx * cx + cy * cy + cz * cz
             if q > vmax2:
                 vmax2 = q
+            elif q != q:  # NaN fails every comparison: report it as a speed blow-up
+                vmax2 = math.inf
             z = pos[i, 2]
             x = pos[i, 0] + (cx + gdot * (z + 0.5 * cz * dt - halfL)) * dt
             y = pos[i, 1] + cy * dt
@@ -585,10 +679,8 @@ def run_steps(
             elif z < 0.0:
                 z += L
                 x += off
-            while x >= L:
-                x -= L
-            while x < 0.0:
-                x += L
+            if x >= L or x < 0.0:  # |x| < 2 L normally; floor also ends for inf (gives NaN)
+                x -= L * math.floor(x / L)
             if y >= L:
                 y -= L
             elif y < 0.0:
@@ -673,6 +765,9 @@ def contact_statistics(pos, nl_start, nl_j, L, offset, diam, counts):
     pairs with ``n_x n_z = 0`` count half to each.
     """
     n = pos.shape[0]
+    if counts.shape[0] < n:
+        raise ValueError("contact_statistics: counts must have N entries")
+    _check_csr(nl_start, n, nl_j.shape[0])
     for i in range(n):
         counts[i] = 0
     nc = 0
@@ -708,6 +803,10 @@ def z_profiles(pos, vel, L, diam, nbins, vprof, phiprof):
     """Mean peculiar x-velocity (by centre) and volume fraction (exact sphere-slab volumes) in
     ``nbins`` slabs across z."""
     n = pos.shape[0]
+    if nbins < 1 or vprof.shape[0] < nbins or phiprof.shape[0] < nbins:
+        raise ValueError("z_profiles: need nbins >= 1 and profile arrays of nbins entries")
+    if vel.shape[0] < n:
+        raise ValueError("z_profiles: vel must have N rows like pos")
     h = L / nbins
     cnt = np.zeros(nbins)
     for b in range(nbins):
@@ -716,6 +815,8 @@ def z_profiles(pos, vel, L, diam, nbins, vprof, phiprof):
     rad = 0.5 * diam
     for i in range(n):
         z = pos[i, 2]
+        if not (z >= 0.0 and z <= L):  # not finite or outside the box: no bin
+            continue
         b = int(z / h)
         if b >= nbins:
             b = nbins - 1
@@ -749,6 +850,7 @@ def elastic_energy(pos, nl_start, nl_j, hist, L, offset, prm):
     kn = prm[P_KN]
     kt = prm[P_KT]
     hertz = prm[P_HERTZ] > 0.5
+    _check_csr(nl_start, n, min(nl_j.shape[0], hist.shape[0]))
     e = 0.0
     for i in range(n):
         for k in range(nl_start[i], nl_start[i + 1]):

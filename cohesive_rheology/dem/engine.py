@@ -44,7 +44,15 @@ OVERLAP_LIMIT = 0.25
 SPEED_LIMIT_MIN = 2.0
 #: Largest volume fraction of the random sequential addition before compression.
 PHI_RSA = 0.30
-CHECKPOINT_FORMAT = 1
+#: Checkpoint layout written.  Format 2: ``sf`` holds the 6 entries of
+#: :data:`cohesive_rheology.dem._kernels.N_SF`.  Format 1 files were written both with the
+#: 5-entry ``sf`` (before the step counter that phases the stress sub-sampling was added) and
+#: with the 6-entry one; they are read, and a 5-entry ``sf`` gets its step counter (the number
+#: of shear steps done) appended.  Every array of a checkpoint is checked against the scene
+#: before the kernels see it: a mismatched array would be indexed out of bounds by the
+#: kernels, which are compiled without bounds checks (heap corruption, ``double free``).
+CHECKPOINT_FORMAT = 2
+READABLE_CHECKPOINT_FORMATS = (1, 2)
 
 
 class DEMBlowUpError(RuntimeError):
@@ -93,9 +101,9 @@ class DEMState:
         Partner indices.
     hist : ndarray, shape (capacity, 3)
         Tangential spring (contact history) of each listed pair.
-    sf : ndarray, shape (4,)
+    sf : ndarray, shape (6,)
         ``[time, LE offset, time of last build, max speed, max displacement since build,
-        step counter]``.
+        step counter]`` (:data:`cohesive_rheology.dem._kernels.N_SF` entries).
     L, gdot, r_list, skin, ncell : float/int
         Box edge, shear rate, list range, skin, cells per edge.
     steps : int
@@ -151,7 +159,8 @@ class DEMState:
         cap = self.nl_j.shape[0]
         s = self.scratch
         nc3 = self.ncell**3
-        if s.get("nb_j") is None or s["nb_j"].shape[0] != cap:
+        if (s.get("nb_j") is None or s["nb_j"].shape[0] != cap or s["nb_hist"].shape[0] != cap
+                or s["nb_start"].shape[0] != self.n + 1):
             s["nb_start"] = np.zeros(self.n + 1, np.int64)
             s["nb_j"] = np.zeros(cap, np.int64)
             s["nb_hist"] = np.zeros((cap, 3))
@@ -182,7 +191,14 @@ class DEMState:
                 s["stamp"], self.nl_start, self.nl_j, self.hist, s["nb_start"], s["nb_j"],
                 s["nb_hist"],
             )
-            if m <= self.nl_j.shape[0]:
+            if m < 0:
+                i = -1 - m
+                raise DEMBlowUpError(
+                    f"particle {i} is at {self.pos[i].tolist()}, not finite or outside the box "
+                    f"[0, {self.L:.6g}]^3, at a neighbour-list build (time {self.sf[0]:.4g}): "
+                    "the integration broke down; reduce dt_fraction or the shear rate"
+                )
+            if m <= min(self.nl_j.shape[0], self.hist.shape[0]):
                 break
             self.grow(m)
         self.nl_start[:] = s["nb_start"]
@@ -205,22 +221,73 @@ class DEMState:
         }
 
     @classmethod
-    def from_arrays(cls, scene: Scene, a: Any) -> "DEMState":
-        sc = a["scalars"]
-        cap = int(a["capacity"][0])
-        m = a["nl_j"].shape[0]
+    def from_arrays(cls, scene: Scene, a: Any, source: str = "checkpoint") -> "DEMState":
+        """State from the arrays of :meth:`arrays` (a checkpoint), every one checked first.
+
+        A 5-entry ``sf`` (format-1 checkpoints written before the stress sub-sampling step
+        counter existed) gets the counter appended (set to the number of shear steps done).
+
+        Raises
+        ------
+        ValueError
+            If an array is missing or has a shape, value or index range that does not fit
+            ``scene`` (the kernels, compiled without bounds checks, would otherwise read or
+            write out of bounds).  The message names the array and the fix.
+        """
+        n = scene.n_particles
+
+        def bad(what: str) -> ValueError:
+            return ValueError(f"{source}: {what}; it does not belong to this code version or "
+                              "scene: delete it or pass resume=False")
+
+        def arr(name: str, dtype: Any = float) -> np.ndarray:
+            if name not in a:
+                raise bad(f"array {name!r} is missing")
+            return np.array(a[name], dtype=dtype)
+
+        sc = arr("scalars")
+        if sc.shape != (8,) or not np.all(np.isfinite(sc)):
+            raise bad(f"'scalars' must hold 8 finite numbers, got shape {sc.shape}")
+        L, gdot, r_list, skin, ncell = float(sc[0]), float(sc[1]), float(sc[2]), float(sc[3]), int(sc[4])
+        if not (L > 0 and r_list > 0 and skin > 0) or not 1 <= ncell <= max(1, int(L / r_list)):
+            raise bad(f"box L={L}, r_list={r_list}, skin={skin}, ncell={ncell} are inconsistent "
+                      "(need ncell = int(L / r_list) or fewer, at least 1)")
+        per_particle = {}
+        for name in ("pos", "vel", "omega", "force", "torque", "disp"):
+            x = np.ascontiguousarray(arr(name))
+            if x.shape != (n, 3) or not np.all(np.isfinite(x)):
+                raise bad(f"{name!r} must be a finite ({n}, 3) array, got shape {x.shape}")
+            per_particle[name] = x
+        pos = per_particle["pos"]
+        if pos.min() < 0.0 or pos.max() > L:
+            raise bad(f"positions lie outside the box [0, {L:.6g}]^3")
+        nl_start = arr("nl_start", np.int64)
+        nl_j_m = arr("nl_j", np.int64)
+        hist_m = arr("hist")
+        m = nl_j_m.shape[0]
+        if nl_j_m.ndim != 1 or hist_m.shape != (m, 3):
+            raise bad(f"'nl_j' ({nl_j_m.shape}) and 'hist' ({hist_m.shape}) must hold the same pairs")
+        if (nl_start.shape != (n + 1,) or nl_start[0] != 0 or np.any(np.diff(nl_start) < 0)
+                or nl_start[-1] != m):
+            raise bad(f"'nl_start' must be {n + 1} non-decreasing row starts from 0 to len(nl_j) = {m}")
+        if m and (nl_j_m.min() < 0 or nl_j_m.max() >= n):
+            raise bad(f"pair partners 'nl_j' must lie in [0, {n})")
+        cap = int(arr("capacity", np.int64).reshape(-1)[0])
+        cap = max(cap, m)
         nl_j = np.zeros(cap, np.int64)
         hist = np.zeros((cap, 3))
-        nl_j[:m] = a["nl_j"]
-        hist[:m] = a["hist"]
+        nl_j[:m] = nl_j_m
+        hist[:m] = hist_m
+        sf = arr("sf").reshape(-1)
+        steps = int(sc[5])
+        if sf.shape[0] == K.N_SF - 1:  # format-1 layout before the step counter
+            sf = np.append(sf, float(steps))
+        if sf.shape != (K.N_SF,) or not np.all(np.isfinite(sf)):
+            raise bad(f"'sf' must hold {K.N_SF} finite numbers, got shape {sf.shape}")
         return cls(
-            scene=scene, pos=np.array(a["pos"]), vel=np.array(a["vel"]),
-            omega=np.array(a["omega"]), force=np.array(a["force"]),
-            torque=np.array(a["torque"]), disp=np.array(a["disp"]),
-            nl_start=np.array(a["nl_start"], dtype=np.int64), nl_j=nl_j, hist=hist,
-            sf=np.array(a["sf"]), L=float(sc[0]), gdot=float(sc[1]), r_list=float(sc[2]),
-            skin=float(sc[3]), ncell=int(sc[4]), steps=int(sc[5]), rebuilds=int(sc[6]),
-            strain0=float(sc[7]),
+            scene=scene, nl_start=nl_start, nl_j=nl_j, hist=hist, sf=sf, L=L, gdot=gdot,
+            r_list=r_list, skin=skin, ncell=ncell, steps=steps, rebuilds=int(sc[6]),
+            strain0=float(sc[7]), **per_particle,
         )
 
 
@@ -303,6 +370,12 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
             continue
         sc = state.scene
         where = f"at strain {state.strain:.4g} (time {state.sf[0]:.4g}, step {state.steps + done})"
+        if status == K.BAD_POSITION:
+            raise DEMBlowUpError(
+                f"particle {needed} is at {state.pos[needed].tolist()}, not finite or outside the "
+                f"box [0, {state.L:.6g}]^3, {where}: the integration broke down. Reduce dt_fraction "
+                f"(now {sc.dt_fraction:.3g}) or the shear rate"
+            )
         if status == K.OVERLAP_BLOWUP:
             raise DEMBlowUpError(
                 f"overlap {md:.3g} d exceeded the bound {OVERLAP_LIMIT} d {where}: the contacts are "
@@ -311,8 +384,10 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
                 "dt_fraction, the shear rate or the Bond number"
                 + (", or lower hertz_overlap_ref (stiffer Hertz time step)" if sc.contact == "hertz" else "")
             )
+        what = (f"a particle speed exceeded {vel_limit:.3g} (d per unit time)" if math.isfinite(state.sf[3])
+                else "a particle velocity became infinite or NaN")
         raise DEMBlowUpError(
-            f"a particle speed exceeded {vel_limit:.3g} (d per unit time) {where}: the integration is "
+            f"{what} {where}: the integration is "
             f"unstable (energy runaway). Reduce dt_fraction (now {sc.dt_fraction:.3g}; t_c/50 = 0.02 "
             "is safe for Hookean contact)"
             + (" or hertz_overlap_ref" if sc.contact == "hertz" else "")
@@ -404,13 +479,14 @@ def _save_checkpoint(path: Path, state: DEMState, rows: list[dict[str, Any]], me
 def _load_checkpoint(path: Path, scene: Scene) -> tuple[DEMState, list[dict[str, Any]], dict[str, Any]] | None:
     with np.load(path, allow_pickle=False) as z:
         meta = json.loads(str(z["meta"]))
-        if meta.get("format") != CHECKPOINT_FORMAT:
-            raise ValueError(f"checkpoint {path} has format {meta.get('format')}, expected {CHECKPOINT_FORMAT}")
+        if meta.get("format") not in READABLE_CHECKPOINT_FORMATS:
+            raise ValueError(f"checkpoint {path} has format {meta.get('format')}, expected one of "
+                             f"{READABLE_CHECKPOINT_FORMATS}; delete it or pass resume=False")
         if Scene.from_dict(meta["scene"]) != scene:
             raise ValueError(
                 f"checkpoint {path} belongs to another scene ({meta['scene']}); delete it or pass resume=False"
             )
-        state = DEMState.from_arrays(scene, z)
+        state = DEMState.from_arrays(scene, z, source=f"checkpoint {path}")
         keys = [k for k in z.files if k.startswith("sample_")]
         rows: list[dict[str, Any]] = []
         if keys:
