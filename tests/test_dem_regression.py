@@ -44,7 +44,7 @@ from cohesive_rheology.dem.scene import Scene
 #: small version of the crashing scene (Hookean, mu = 0.1, no cohesion, gamma_hat = 0.1)
 SCENE = Scene(phi=0.58, gamma_hat=0.1, mu=0.1, contact="hookean", cohesion="none",
               n_particles=60, seed=1)
-RUN = dict(strain=0.6, average_strain=0.3, progress=False)
+RUN = {"strain": 0.6, "average_strain": 0.3, "progress": False}
 
 
 def _legacy_copy(src: Path, dst: Path) -> None:
@@ -248,7 +248,7 @@ def test_sweep_crash_scene_under_bounds_checking(tmp_path):
     env.pop("NUMBA_DISABLE_JIT", None)
     out = subprocess.run(
         [sys.executable, "-c", BOUNDSCHECKED, str(tmp_path), str(Path(__file__).parent)],
-        env=env, capture_output=True, text=True, timeout=600,
+        env=env, capture_output=True, text=True, timeout=600, check=False,
     )
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     assert "BOUNDSCHECKED-OK" in out.stdout

@@ -658,7 +658,7 @@ def run_steps(
             q = cx * cx + cy * cy + cz * cz
             if q > vmax2:
                 vmax2 = q
-            elif q != q:  # NaN fails every comparison: report it as a speed blow-up
+            elif math.isnan(q):  # NaN fails every comparison: report it as a speed blow-up
                 vmax2 = math.inf
             z = pos[i, 2]
             x = pos[i, 0] + (cx + gdot * (z + 0.5 * cz * dt - halfL)) * dt
