@@ -76,7 +76,13 @@ SCENES: dict[str, tuple[dict, float, float, float]] = {
         12.0,
     ),
     "hertz_long": (dict(phi=0.60, gamma_hat=1e-3, contact="hertz"), 16.0, 2.0, 16.0),
+    # Hertz at phi = 0.60 wanders by +-10 % in p (with Z) over several strains: independent
+    # packings give an honest error from their scatter (pooled in the report)
+    "hertz_long_s12": (dict(phi=0.60, gamma_hat=1e-3, contact="hertz", seed=12), 16.0, 2.0, 16.0),
+    "hertz_long_s13": (dict(phi=0.60, gamma_hat=1e-3, contact="hertz", seed=13), 16.0, 2.0, 16.0),
 }
+#: pooled comparisons: name -> scenes whose runs are independent samples of the same state
+POOLS = {"hertz_pooled": ("hertz_long", "hertz_long_s12", "hertz_long_s13")}
 ENGINES = ("builtin", "lammps")
 COMMON = dict(mu=0.1, n_particles=2000, seed=11)
 
@@ -220,6 +226,47 @@ def report(data: Path, summary: Path, figure: Path) -> list[dict]:
             print(
                 f"{n:16s} {q:4s} {vb:11.5g} ± {eb:8.2g} {vl:11.5g} ± {el:8.2g} "
                 f"{z:9.2f} {vl / vb:10.4f}"
+            )
+        out.append(rec)
+    for pool, members in POOLS.items():
+        have = [m for m in members if (m, "builtin") in by and (m, "lammps") in by]
+        if len(have) < 2:
+            continue
+        rec = {
+            "scene_name": pool,
+            "phi": by[(have[0], "lammps")]["phi"],
+            "gamma_hat": by[(have[0], "lammps")]["gamma_hat"],
+            "contact": by[(have[0], "lammps")]["contact"],
+            "cohesion": by[(have[0], "lammps")]["cohesion"],
+            "bond": by[(have[0], "lammps")]["bond"],
+            "n_particles": by[(have[0], "lammps")]["n_particles"],
+            "strain_builtin": f"{len(have)} runs",
+            "strain_lammps": f"{len(have)} runs",
+            "homogeneous_builtin": "",
+            "homogeneous_lammps": "",
+            "code_version": by[(have[0], "lammps")]["code_version"],
+        }
+        for q, k, _ke in quantities:
+            vals = {e: np.array([_f(by[(m, e)], k) for m in have]) for e in ENGINES}
+            # error of the mean from the scatter of independent runs (not from blocking)
+            mb, ml = vals["builtin"].mean(), vals["lammps"].mean()
+            eb = vals["builtin"].std(ddof=1) / math.sqrt(len(have))
+            el = vals["lammps"].std(ddof=1) / math.sqrt(len(have))
+            comb = math.hypot(eb, el)
+            z = (ml - mb) / comb if comb > 0 else math.nan
+            rec.update(
+                {
+                    f"{q}_builtin": mb,
+                    f"{q}_builtin_err": eb,
+                    f"{q}_lammps": ml,
+                    f"{q}_lammps_err": el,
+                    f"{q}_diff_in_err": z,
+                    f"{q}_ratio": ml / mb,
+                }
+            )
+            print(
+                f"{pool:16s} {q:4s} {mb:11.5g} ± {eb:8.2g} {ml:11.5g} ± {el:8.2g} "
+                f"{z:9.2f} {ml / mb:10.4f}   (scatter of {len(have)} independent runs)"
             )
         out.append(rec)
     if out:
