@@ -10,6 +10,12 @@ For every scene the script prints p, eta and Z of both engines with their standa
 the difference in units of the combined error ``sqrt(err_b^2 + err_l^2)``; agreement within
 about 2 combined errors is the bar.
 
+Findings (see ``docs/running_at_scale.md``): all regimes agree within about 1.5 combined
+errors once the slowly fluctuating states are run long enough (quasistatic above phi_c and Rognon
+near banding: 12 strains) or sampled with independent packings (Hertz at phi = 0.60: three
+seeds).  Their short runs differ by 3-6 blocking errors: for p that wanders by +-10 % over 1-3
+strains, the blocking error of a few-strain run is too small by about 1.5-2x.
+
 Outputs
 -------
 * ``data/dem_vs_lammps.csv``: one row per (scene, engine) with every field of the ShearResult,
