@@ -325,7 +325,7 @@ def run_lammps(
     if ranks == 1:
         status = drive(cfg)
     else:
-        status = _drive_mpi(workdir, int(ranks), timeout)
+        status = _drive_mpi(workdir, int(ranks), timeout, progress)
     wall = time.perf_counter() - t_start
     res = _collect(
         scene,
@@ -420,8 +420,13 @@ def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float)
     return dataclasses.replace(res, extra=extra)
 
 
-def _drive_mpi(workdir: Path, ranks: int, timeout: float | None) -> dict[str, Any]:
-    """Run the driver under ``mpiexec -n ranks`` and return its status."""
+def _drive_mpi(
+    workdir: Path, ranks: int, timeout: float | None, progress: bool = False
+) -> dict[str, Any]:
+    """Run the driver under ``mpiexec -n ranks`` and return its status.
+
+    With ``progress`` the ranks' stderr (rank 0's tqdm bar) goes to this process's stderr.
+    """
     cmd = [
         str(mpiexec_path()),
         "-n",
@@ -437,12 +442,14 @@ def _drive_mpi(workdir: Path, ranks: int, timeout: float | None) -> dict[str, An
         cwd=workdir,
         env=env,
         timeout=timeout,
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=None if progress else subprocess.PIPE,
         text=True,
     )
-    (workdir / "mpiexec.out").write_text(proc.stdout + "\n--- stderr ---\n" + proc.stderr)
+    err = proc.stderr or ""
+    (workdir / "mpiexec.out").write_text(proc.stdout + "\n--- stderr ---\n" + err)
     if proc.returncode != 0:
-        tail = "\n".join((proc.stderr or proc.stdout).strip().splitlines()[-8:])
+        tail = "\n".join((err or proc.stdout).strip().splitlines()[-8:])
         log = workdir / "log.lammps"
         if log.exists():
             errs = [ln for ln in log.read_text().splitlines() if "ERROR" in ln]
