@@ -113,8 +113,11 @@ def summary_lines(free, sizes, comp, n_c) -> list[str]:
         chk = ""
         if qs is not None and "phi_c_free" in qs.checks and "phi_c" in qs.checks["phi_c_free"]:
             c = qs.checks["phi_c_free"]
-            chk = (f"; the quasistatic data alone give phi_c = {c['phi_c']:.4f} ± "
-                   f"{(c['stderr'] or float('nan')):.4f}")
+            if c.get("stderr") is not None and c["stderr"] < 0.01:
+                chk = (f"; the quasistatic data alone give phi_c = {c['phi_c']:.4f} ± "
+                       f"{c['stderr']:.4f}")
+            else:
+                chk = "; the quasistatic data alone do not constrain phi_c"
         out.append(f"- N = {n}: phi_c = {_ve(f, 'inertial', 'phi_c')}, chi = "
                    f"{_ve(f, 'inertial', 'chi')}, alpha_inert = "
                    f"{_ve(f, 'inertial', 'alpha_inert')} (Eq. 9){chk}; eps = "
