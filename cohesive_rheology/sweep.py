@@ -424,7 +424,10 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
     runner_kw : mapping, optional
         Extra keyword arguments of the runner (e.g. ``checkpoint_every``).
     retry_failed : bool
-        Rerun scenes recorded as failed (default: they count as finished).
+        Rerun scenes recorded as failed (default: they count as finished).  A failed scene keeps
+        its checkpoint, so a retry resumes from it: a run that had finished and failed only by
+        classification (e.g. after a change of :data:`BLOWUP_OVERLAP`) is re-evaluated without
+        new steps; delete ``<checkpoint_dir>/<key>.npz`` to simulate it afresh.
     progress : bool
         tqdm bar with done / running / failed and the time left.
     order : {"cheap-first", "as-given"}
