@@ -1246,7 +1246,7 @@ def comparison_table_markdown(fit_file_or_result: CalibrationResult | str | Path
     """
     fit = _as_result(fit_file_or_result)
     if reference is None:
-        reference = parameter_set(fit.base_name, fit.base_mu)
+        reference = parameter_set(fit.base_name, fit.base_mu).published()
     lines = ["| constant | ours | Table I | ours - Table I | difference / combined error | "
              "step (points) |", "|---|---|---|---|---|---|"]
     for n in MODEL_CONSTANTS:

@@ -25,6 +25,7 @@ and says how it is obtained. There are no guessed numbers.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from importlib import resources
@@ -171,6 +172,29 @@ class ParameterSet:
         for n in names:
             out.append(getattr(self, n))
         return tuple(out)
+
+    def published(self) -> "ParameterSet":
+        """The set with the paper's values only: constants fitted by this project are dropped.
+
+        A constant whose source starts with ``"fitted:"`` (e.g. ``alpha_inert`` of Table I, which
+        the transcription lost) becomes missing again, with a note saying where the fitted value
+        is. Use it to compare a calibration against the paper.
+        """
+        changes: dict[str, object] = {}
+        missing = dict(self.missing)
+        sources = dict(self.sources)
+        unc = dict(self.uncertainties)
+        for n in MODEL_CONSTANTS:
+            src = self.sources.get(n, "")
+            if getattr(self, n) is not None and src.startswith("fitted:"):
+                changes[n] = None
+                missing[n] = f"not legible/given in the paper; this project's value: {src}"
+                sources[n] = "paper: missing"
+                unc.pop(n, None)
+        if not changes:
+            return self
+        return dataclasses.replace(self, missing=missing, sources=sources, uncertainties=unc,
+                                   **changes)
 
     @property
     def complete(self) -> bool:

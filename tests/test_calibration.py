@@ -24,9 +24,10 @@ from cohesive_rheology import closures as cl  # noqa: E402
 
 #: A complete "true" set for synthetic data: Table I (mu = 0.1) with test values for the two
 #: constants the transcription lost.  These are test inputs, not claims about the paper.
-TRUE = dataclasses.replace(cr.parameter_set("hookean-vdw", 0.1), alpha_inert=0.05,
+TRUE = dataclasses.replace(cr.parameter_set("hookean-vdw", 0.1).published(), alpha_inert=0.05,
                            alpha_coh2=0.02)
-BASE = cr.parameter_set("hookean-vdw", 0.1)
+#: Table I as published (the package set carries this project's fitted alpha_inert, alpha_coh2)
+BASE = cr.parameter_set("hookean-vdw", 0.1).published()
 
 PHIS = (0.50, 0.52, 0.54, 0.56, 0.58, 0.60, 0.605, 0.614, 0.62, 0.63, 0.64)
 RATES = np.logspace(-5, -1, 9)
@@ -211,7 +212,7 @@ def test_too_few_inertial_points_names_parameters_and_data(data):
     # on_missing="skip" records the same reason and fits nothing
     res = cal.calibrate(sub, BASE, steps=("inertial",), on_missing="skip")
     assert "inertial" in res.skipped and not res.steps
-    assert res.parameter_set().alpha_inert is None
+    assert res.parameter_set(base=BASE).alpha_inert is None
 
 
 def test_no_cohesive_plateau_names_alpha_coh2(data):

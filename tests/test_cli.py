@@ -26,14 +26,14 @@ def test_eval_prints_closure_values(capsys):
 
 
 def test_eval_missing_parameter_is_clean_error(capsys):
-    assert main(["eval", "0.58", "1e-3", "--set", "hookean-vdw"]) == 2
+    assert main(["eval", "0.58", "1e-3", "--set", "hookean-vdw", "--mu", "0.3"]) == 2
     assert "alpha_inert" in capsys.readouterr().err
 
 
 def test_params_lists_sets(capsys):
     assert main(["params"]) == 0
     out = capsys.readouterr().out
-    assert "hertz-vdw" in out and "complete" in out and "missing alpha_inert" in out
+    assert "hertz-vdw" in out and "complete" in out and "missing alpha_inert" in out  # mu 0.3, 0.5
 
 
 def test_demo_model_figures(tmp_path, capsys):
@@ -44,6 +44,7 @@ def test_demo_model_figures(tmp_path, capsys):
     assert "regime_map_hertz-vdw_mu0.1.png" in pngs
     assert "fig01_pressure_hertz-vdw_mu0.1.png" in pngs
     assert "fig11_stress_ratio_hertz-vdw_mu0.1.png" in pngs
+    assert "regime_map_hookean-vdw_mu0.1.png" in pngs  # completed by the DEM calibration
     assert str(tmp_path) in out
     assert all((tmp_path / n).stat().st_size > 10_000 for n in pngs)
 

@@ -219,14 +219,14 @@ def test_check_false_skips_validation():
 
 
 def test_missing_parameter_names_value_and_how():
-    ps = cr.parameter_set("hookean-vdw", mu=0.1)
+    ps = cr.parameter_set("hookean-vdw", mu=0.3)
     with pytest.raises(cr.MissingParameterError, match="alpha_inert.*illegible.*Eq. \\(9\\)"):
         cr.pressure(0.58, 1e-3, 0.0, ps)
     with pytest.raises(cr.MissingParameterError, match="alpha_coh2"):
         cr.pressure(0.63, 1e-3, 1e-5, ps)
     # what the set does have works: quasistatic + intermediate above phi_c without cohesion
     assert cr.pressure(0.63, 1e-3, 0.0, ps) == pytest.approx(
-        0.36 * 0.016 ** 1.0 + 0.15 * 1e-3 ** (2 / 3.08), rel=1e-13)
+        0.36 * 0.034 ** 0.92 + 0.13 * 1e-3 ** (2 * 0.92 / (0.92 + 2.09)), rel=1e-13)
     with pytest.raises(cr.MissingParameterError, match="phi_c"):
         cr.pressure(0.63, 1e-3, 0.0, cr.parameter_set("hertz-vdw", mu=0.3))
 

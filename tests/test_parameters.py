@@ -25,10 +25,16 @@ def test_table_I(mu, phi_c, chi, eps, a_qs, a_int, a_coh1, eta_s, a3):
     assert (ps.phi_a, ps.I_0, ps.alpha_1, ps.beta_1, ps.gamma_hat_0, ps.alpha_2, ps.beta_2,
             ps.alpha_4) == (0.45, 0.32, 0.37, 1.5, 0.1, 0.2, 1.0, 0.1)
     assert ps.uncertainties["phi_c"] == 0.001
-    # the two illegible values are missing, not guessed
-    assert ps.alpha_inert is None and ps.alpha_coh2 is None
-    assert set(ps.missing_names) == {"alpha_inert", "alpha_coh2"}
-    assert not ps.complete
+    # the two illegible values are never guessed: fitted from the project's DEM (mu = 0.1,
+    # data/fits/hookean-vdw-mu0.1-rows.csv) or missing
+    for name in ("alpha_inert", "alpha_coh2"):
+        if mu == 0.1:
+            assert ps.sources[name].startswith("fitted: data/dem/")
+            assert ps.uncertainties[name] > 0
+        else:
+            assert getattr(ps, name) is None
+            assert "illegible" in ps.missing[name]
+    assert ps.complete == (mu == 0.1)
 
 
 def test_hertz_section_VI():
@@ -47,7 +53,10 @@ def test_rognon_section_VI():
     ps = cr.parameter_set("hookean-rognon", 0.1)
     assert (ps.phi_a, ps.alpha_coh1, ps.alpha_coh2, ps.alpha_5, ps.alpha_4) == (
         0.50, 1.2, 0.03, 10.3, 0.5)
-    assert ps.missing_names == ("alpha_inert",)
+    # Sec. VI B keeps Table I's (illegible) alpha_inert: filled from the Hookean DEM fit
+    assert ps.alpha_inert == cr.parameter_set("hookean-vdw", 0.1).alpha_inert
+    assert ps.sources["alpha_inert"].startswith("fitted:")
+    assert ps.complete
 
 
 def test_unknown_names_list_what_exists():
@@ -57,13 +66,23 @@ def test_unknown_names_list_what_exists():
         cr.parameter_set("hookean-vdw", mu=0.2)
 
 
-def test_frozen_and_replace():
+def test_fitted_rows_match_fit_file():
+    import csv
+    root = Path(__file__).resolve().parents[1]
+    rows = list(csv.DictReader(open(root / "data" / "fits" / "hookean-vdw-mu0.1-rows.csv")))
     ps = cr.parameter_set("hookean-vdw", 0.1)
+    for r in rows:
+        assert getattr(ps, r["name"]) == float(r["value"])
+        assert ps.uncertainties[r["name"]] == float(r["uncertainty"])
+
+
+def test_frozen_and_replace():
+    ps = cr.parameter_set("hookean-vdw", 0.3)
     with pytest.raises(dataclasses.FrozenInstanceError):
         ps.phi_c = 0.6
     full = dataclasses.replace(ps, alpha_inert=0.1, alpha_coh2=0.02)
     assert full.complete and full.phi_c == ps.phi_c
-    assert cr.PARAMETER_SETS["hookean-vdw"][0.1] is ps
+    assert cr.PARAMETER_SETS["hookean-vdw"][0.3] is ps
 
 
 def test_docs_table_generated_from_data_file():
@@ -71,3 +90,13 @@ def test_docs_table_generated_from_data_file():
     assert doc.read_text() .strip() == parameter_table_markdown().strip(), (
         "docs/parameters.md is stale: regenerate with `cohesive-rheology params --markdown "
         "> docs/parameters.md`")
+
+
+def test_published_drops_fitted_values():
+    ps = cr.parameter_set("hookean-vdw", 0.1)
+    pub = ps.published()
+    assert pub.alpha_inert is None and pub.alpha_coh2 is None
+    assert "fitted: data/dem/" in pub.missing["alpha_inert"]
+    assert pub.phi_c == ps.phi_c and pub.sources["phi_c"] == "Table I"
+    hertz = cr.parameter_set("hertz-vdw", 0.1)
+    assert hertz.published() is hertz  # nothing fitted there

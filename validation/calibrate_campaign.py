@@ -142,7 +142,7 @@ def main() -> int:
     args = ap.parse_args()
     files, df = dataset()
     rel = [str(Path(f).relative_to(ROOT)) for f in files]
-    base = cr.parameter_set("hookean-vdw", 0.1)
+    base = cr.parameter_set("hookean-vdw", 0.1).published()
     sizes = sorted(int(n) for n in set(df.loc[np.isclose(df["mu"], 0.1), "n_particles"]))
     free: dict[int, cal.CalibrationResult] = {}
     for n in sizes:
