@@ -34,7 +34,7 @@ def _complete_sets():
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    from .figures import model_figures
+    from .figures import dem_figures, model_figures
 
     outdir = Path(args.outdir).resolve()
     outdir.mkdir(parents=True, exist_ok=True)
@@ -48,6 +48,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         written += paths
         for p in paths:
             print(f"  model figure: {p}")
+        for p in dem_figures(ps, Path(args.data), outdir):
+            written.append(p)
+            print(f"  model with DEM points ({args.data}): {p}")
     stages = []
     if not args.skip_dem:
         stages.append(("DEM run against the closure", "cohesive_rheology.dem.demo"))
@@ -131,6 +134,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("outdir", nargs="?", default="cohesive-rheology-demo",
                    help="output folder (default: ./cohesive-rheology-demo/)")
     p.add_argument("--skip-dem", action="store_true", help="leave out the DEM run")
+    p.add_argument("--data", default="data/dem",
+                   help="folder of DEM sweep CSVs drawn on the regime map (default: data/dem)")
     p.add_argument("--skip-continuum", action="store_true", help="leave out the continuum runs")
     p.set_defaults(func=_cmd_demo)
 

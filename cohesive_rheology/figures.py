@@ -13,8 +13,8 @@ from . import closures
 from .closures import Regime
 from .parameters import ParameterSet
 
-__all__ = ["regime_map_figure", "model_curves_figure", "model_figures", "PAPER_PHIS",
-           "PAPER_BONDS"]
+__all__ = ["regime_map_figure", "model_curves_figure", "model_figures", "dem_points",
+           "dem_figures", "PAPER_PHIS", "PAPER_BONDS"]
 
 #: Volume fractions of the legend of Fig. 1.
 PAPER_PHIS = (0.50, 0.55, 0.58, 0.60, 0.61, 0.614, 0.62, 0.63, 0.64)
@@ -39,7 +39,8 @@ def _label(ps: ParameterSet) -> str:
     return f"{ps.name}, $\\mu$ = {ps.mu:g}"
 
 
-def regime_map_figure(ps: ParameterSet, bonds=PAPER_BONDS, path: Path | None = None):
+def regime_map_figure(ps: ParameterSet, bonds=PAPER_BONDS, path: Path | None = None,
+                      points=None):
     """Regime map (dominant term of Eq. 10) in the (gamma_hat, phi) plane for each Bo*.
 
     Parameters
@@ -50,6 +51,8 @@ def regime_map_figure(ps: ParameterSet, bonds=PAPER_BONDS, path: Path | None = N
         Bond numbers, one panel each.
     path : Path, optional
         Where to save the PNG.
+    points : pandas.DataFrame, optional
+        DEM state points (columns phi, gamma_hat, bond) drawn as markers on their panel.
 
     Returns
     -------
@@ -76,12 +79,20 @@ def regime_map_figure(ps: ParameterSet, bonds=PAPER_BONDS, path: Path | None = N
         ax.axhline(ps.phi_c, color="k", lw=0.8, ls="--")
         if b > 0:
             ax.axvline(ps.alpha_4 * np.sqrt(b), color="k", lw=0.8, ls=":")
+        if points is not None and len(points):
+            sel = points[np.isclose(points["bond"], b, rtol=1e-6, atol=0)]
+            ax.plot(sel["gamma_hat"], sel["phi"], "o", mfc="white", mec="k", ms=4,
+                    label="DEM runs" if len(sel) else None)
         ax.set_xscale("log")
         ax.set_xlabel(r"$\hat\gamma$")
         ax.set_title(f"Bo* = {b:g}")
     axes[0].set_ylabel(r"$\phi$")
-    fig.legend(handles=[Patch(color=_REGIME_COLORS[r], label=r.value) for r in order],
-               loc="outside lower center", ncol=4, frameon=False)
+    handles = [Patch(color=_REGIME_COLORS[r], label=r.value) for r in order]
+    if points is not None and len(points):
+        from matplotlib.lines import Line2D
+        handles.append(Line2D([], [], marker="o", ls="", mfc="white", mec="k",
+                              label="DEM runs (data/dem)"))
+    fig.legend(handles=handles, loc="outside lower center", ncol=len(handles), frameon=False)
     fig.suptitle(f"Regime map of Eq. (10), {_label(ps)} "
                  r"(dashed: $\phi_c$; dotted: $\alpha_4\sqrt{Bo^*}$)")
     if path is not None:
@@ -148,4 +159,45 @@ def model_figures(ps: ParameterSet, outdir: Path) -> list[Path]:
                 model_curves_figure(ps, "pressure", path=paths[1]),
                 model_curves_figure(ps, "stress_ratio", path=paths[2])):
         plt.close(fig)
+    return paths
+
+
+def dem_points(data_dir: Path, ps: ParameterSet, n_particles: int = 2000):
+    """Good DEM runs of ``data_dir/*.csv`` that match a parameter set's contact, cohesion, mu.
+
+    Returns a pandas DataFrame (possibly empty), or None when pandas or the folder is missing.
+    Failed and inhomogeneous runs (status != "ok") are left out.
+    """
+    data_dir = Path(data_dir)
+    files = sorted(data_dir.glob("*.csv")) if data_dir.is_dir() else []
+    if not files:
+        return None
+    try:
+        import pandas as pd
+    except ImportError:  # pragma: no cover - calibration extra missing
+        return None
+    frames = [pd.read_csv(f) for f in files]
+    df = pd.concat([f for f in frames if {"phi", "gamma_hat", "bond", "status"} <= set(f)],
+                   ignore_index=True)
+    cohesion = ("none", ps.cohesion)
+    sel = df[(df["status"] == "ok") & np.isclose(df["mu"], ps.mu) & (df["contact"] == ps.contact)
+             & df["cohesion"].isin(cohesion) & (df["n_particles"] == n_particles)]
+    return sel.reset_index(drop=True)
+
+
+def dem_figures(ps: ParameterSet, data_dir: Path, outdir: Path) -> list[Path]:
+    """Regime map and Fig. 1 pressure curves with the project's DEM points (if any match)."""
+    pts = dem_points(data_dir, ps)
+    if pts is None or not np.any(pts["cohesion"] == ps.cohesion):
+        return []  # no cohesive runs of this set's cohesion model
+    plt = _pyplot()
+    bonds = tuple(sorted(set(np.round(pts["bond"], 12))))[:4]
+    phis = tuple(sorted(set(np.round(pts["phi"], 6))))
+    stem = f"{ps.name}_mu{ps.mu:g}"
+    paths = [Path(outdir) / f"regime_map_dem_{stem}.png",
+             Path(outdir) / f"fig01_pressure_dem_{stem}.png"]
+    fig = regime_map_figure(ps, bonds=bonds, path=paths[0], points=pts)
+    plt.close(fig)
+    fig = model_curves_figure(ps, "pressure", bonds=bonds, phis=phis, path=paths[1], points=pts)
+    plt.close(fig)
     return paths

@@ -51,3 +51,23 @@ def test_demo_model_figures(tmp_path, capsys):
 
 def test_parser_builds():
     assert build_parser().prog == "cohesive-rheology"
+
+
+def test_demo_draws_dem_points_from_data_folder(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    pd = pytest.importorskip("pandas")
+    data = tmp_path / "dem"
+    data.mkdir()
+    pd.DataFrame(dict(phi=[0.58, 0.60, 0.614], gamma_hat=[1e-3, 1e-3, 3e-4],
+                      bond=[0.0, 1e-3, 1e-3], status=["ok", "ok", "failed"], mu=0.1,
+                      contact="hookean", cohesion=["none", "vdw", "vdw"], n_particles=2000,
+                      pressure=[1e-4, 2e-3, 3e-3], pressure_err=1e-5)).to_csv(
+        data / "s.csv", index=False)
+    from cohesive_rheology.figures import dem_points
+    import cohesive_rheology as cr
+    pts = dem_points(data, cr.parameter_set("hookean-vdw", 0.1))
+    assert len(pts) == 2  # the failed run is left out
+    out = tmp_path / "out"
+    assert main(["demo", str(out), "--skip-dem", "--skip-continuum", "--data", str(data)]) == 0
+    assert (out / "regime_map_dem_hookean-vdw_mu0.1.png").stat().st_size > 10_000
+    assert not (out / "regime_map_dem_hertz-vdw_mu0.1.png").exists()  # no Hertz runs
