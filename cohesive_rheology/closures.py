@@ -109,14 +109,14 @@ def _out(x: np.ndarray, scalar: bool):
 # ---------------------------------------------------------------------------------------------
 #
 # The public blended functions evaluate Eq. (10) and Eqs. (13)-(15), (19)/(25)/(26) in blocks of
-# _BLOCK points that stay in cache, sharing log(gamma_hat) and log|phi - phi_c| between the terms
+# _BLOCK points that stay in cache (L2), sharing log(gamma_hat) and log|phi - phi_c| between the terms
 # and using numpy's SIMD exp/log. The composition of the per-equation functions below
 # (_pressure_terms/_blend, _stress_ratio_from) is the reference; tests/test_closure_fastpath.py
 # checks the two agree to round-off. Set USE_FAST = False to use the reference path.
 
 #: Use the fused evaluator (True) or the per-equation reference composition (False).
 USE_FAST = True
-_BLOCK = 8192
+_BLOCK = 16384
 _TINY = 1e-300
 MODE_PRESSURE, MODE_ETA, MODE_TAU, MODE_INERTIAL = 0, 1, 2, 3
 _P_NAMES = ("phi_c", "chi", "eps", "alpha_qs", "alpha_int", "alpha_inert", "phi_a",
@@ -173,6 +173,9 @@ def _block(ph, gg, bb, mode, c, k_coh, rognon, any_coh, any_zero_rate):
     d = ph - phi_c
     above = d >= 0.0
     s = np.abs(d)
+    # phi == phi_c exactly belongs to the upper branch; the floor keeps the (discarded) lower
+    # branch finite there, so that the branches can be selected by multiplying with the mask
+    np.maximum(s, 1e-300, out=s)
     # one exp for both branches: s^eps above phi_c (Eq. 7), s^-chi below (Eq. 9)
     e = np.log(s)
     e *= above * (eps + chi) - chi
@@ -195,7 +198,12 @@ def _block(ph, gg, bb, mode, c, k_coh, rognon, any_coh, any_zero_rate):
     aa *= bbr
     if any_zero_rate:
         aa[~(den > 0.0)] = 0.0
-    p = np.where(above, up, aa)
+    # select the branch by multiplying with the mask: exact (x * 1 = x, y * 0 = 0, both finite)
+    # and much cheaper than np.where with a random mask
+    up *= above
+    aa *= ~above
+    p = up
+    p += aa
     if mode == MODE_PRESSURE:
         return p
     inert = np.sqrt(p)
@@ -215,8 +223,12 @@ def _block(ph, gg, bb, mode, c, k_coh, rognon, any_coh, any_zero_rate):
         cc *= a4
         cor = gg + cc
         np.divide(cc, cor, out=cor)
-        kk = (ph - phi_a) * ph if rognon else ph * 1.0
-        kk *= k_coh
+        if rognon:
+            kk = ph - phi_a
+            kk *= ph
+            kk *= k_coh
+        else:
+            kk = ph * k_coh
         kk *= bb
         kk /= p
         kk *= cor
@@ -257,10 +269,6 @@ def _fast(phi, gamma_hat, bond, params, mode, check, allow_zero_rate=False):
     if n == 0:
         return np.empty(shape)
     fp, fg, fb = (_flat(x, shape, n) for x in (pa, ga, ba))
-    if check and not _valid_fast(fp, fg, fb, allow_zero_rate):
-        _inputs(phi, gamma_hat, bond, check=True, allow_zero_rate=allow_zero_rate)  # raises
-    any_coh = bool(np.max(fb) > 0.0)
-    any_zero = allow_zero_rate and bool(np.min(fg) == 0.0)
     c, k_coh = consts
     rognon = params.cohesion == "rognon"
     out = np.empty(n)
@@ -270,9 +278,14 @@ def _fast(phi, gamma_hat, bond, params, mode, check, allow_zero_rate=False):
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         for i0 in range(0, n, _BLOCK):
             i1 = min(i0 + _BLOCK, n)
-            args = [x[:i1 - i0] if x.shape[0] == m and n > m else x[i0:i1]
-                    for x in (fp, fg, fb)]
-            out[i0:i1] = _block(*args, mode, c, k_coh, rognon, any_coh, any_zero)
+            ph, gg, bb = (x[:i1 - i0] if x.shape[0] == m and n > m else x[i0:i1]
+                          for x in (fp, fg, fb))
+            # validation and the per-block switches work on data already in cache
+            if check and not _valid_fast(ph, gg, bb, allow_zero_rate):
+                _inputs(phi, gamma_hat, bond, check=True, allow_zero_rate=allow_zero_rate)
+            any_coh = bool(np.max(bb) > 0.0)
+            any_zero = allow_zero_rate and bool(np.min(gg) == 0.0)
+            out[i0:i1] = _block(ph, gg, bb, mode, c, k_coh, rognon, any_coh, any_zero)
     return float(out[0]) if scalar else out.reshape(shape)
 
 
