@@ -20,8 +20,8 @@ Validity
 --------
 The paper's DEM data cover 0.50 <= phi <= 0.64, 3.2e-6 <= gamma_hat <= about 0.3 and
 0 <= Bo* <= 5e-5 (Hookean). Inputs are *accepted* on the wider, physically meaningful domain
-0 < phi < 0.74 (the densest sphere packing), gamma_hat > 0 (>= 0 for the pressure alone) and
-Bo* >= 0; anything else, or NaN, raises a ValueError naming the input, how many entries are bad and
+0 < phi < 0.74 (the densest sphere packing), 1e-100 <= gamma_hat <= 100 (0 <= gamma_hat for the
+pressure alone) and 0 <= Bo* <= 1; anything else, or NaN, raises a ValueError naming the input, how many entries are bad and
 the valid range. Pass ``check=False`` to skip that validation in inner loops.
 
 Broadcasting follows numpy ufuncs; scalars in give floats out; any float input (float32 too) is
@@ -49,13 +49,24 @@ __all__ = [
     "pressure", "stress_ratio", "shear_stress", "inertial_number", "regime", "Regime",
     "pressure_derivatives", "stress_derivatives", "PressureDerivatives", "StressDerivatives",
     "volume_fraction",
-    "PHI_MAX", "PHI_DATA_RANGE",
+    "PHI_MAX", "PHI_DATA_RANGE", "GAMMA_HAT_MIN", "GAMMA_HAT_MAX", "BOND_MAX",
 ]
 
 #: Upper bound of admissible volume fractions: the densest sphere packing, pi / sqrt(18).
 PHI_MAX = float(np.pi / np.sqrt(18.0))
 #: Range of volume fractions covered by the paper's DEM data.
 PHI_DATA_RANGE = (0.50, 0.64)
+#: Largest accepted scaled shear rate. Above gamma_hat ~ 1 the shear is faster than the contact
+#: frequency and the soft-sphere picture fails (the paper's data stop near 0.3); 100 leaves room
+#: while keeping every term of the closures far from overflow.
+GAMMA_HAT_MAX = 100.0
+#: Smallest accepted scaled shear rate of the rate-dependent functions (stress ratio, inertial
+#: number, derivatives; the pressure accepts 0): below it gamma_hat^2 underflows. The paper's data
+#: start at 3.2e-6; the static limit is reached long before 1e-100.
+GAMMA_HAT_MIN = 1e-100
+#: Largest accepted Bo*: at Bo* = 1 the cohesive force equals the contact force at an overlap of
+#: a whole diameter (the paper's data stop at 5e-5).
+BOND_MAX = 1.0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -90,13 +101,14 @@ def _inputs(phi, gamma_hat, bond, *, check: bool, allow_zero_rate: bool = False)
                    f"0 < phi < {PHI_MAX:.4f} (densest sphere packing); the paper's data cover "
                    f"{PHI_DATA_RANGE[0]} <= phi <= {PHI_DATA_RANGE[1]}")
             if allow_zero_rate:
-                _check("gamma_hat", g, ~((g >= 0.0) & np.isfinite(g)),
-                       "0 <= gamma_hat < inf (scaled shear rate)")
+                _check("gamma_hat", g, ~((g >= 0.0) & (g <= GAMMA_HAT_MAX)),
+                       f"0 <= gamma_hat <= {GAMMA_HAT_MAX:g} (scaled shear rate)")
             else:
-                _check("gamma_hat", g, ~((g > 0.0) & np.isfinite(g)),
-                       "0 < gamma_hat < inf (scaled shear rate; the stress ratio of a static "
-                       "packing is indeterminate)")
-            _check("bond", b, ~((b >= 0.0) & np.isfinite(b)), "0 <= bond < inf (Bo*)")
+                _check("gamma_hat", g, ~((g >= GAMMA_HAT_MIN) & (g <= GAMMA_HAT_MAX)),
+                       f"{GAMMA_HAT_MIN:g} <= gamma_hat <= {GAMMA_HAT_MAX:g} (scaled shear rate; "
+                       "the stress ratio of a static packing is indeterminate)")
+            _check("bond", b, ~((b >= 0.0) & (b <= BOND_MAX)),
+                   f"0 <= bond <= {BOND_MAX:g} (Bo*)")
     return phi, g, b, scalar
 
 
@@ -148,8 +160,9 @@ def _valid_fast(fp, fg, fb, allow_zero_rate: bool) -> bool:
     with np.errstate(invalid="ignore"):
         ok = 0.0 < np.min(fp) and np.max(fp) < PHI_MAX
         gmin = np.min(fg)
-        ok = ok and (gmin >= 0.0 if allow_zero_rate else gmin > 0.0) and np.max(fg) < np.inf
-        ok = ok and np.min(fb) >= 0.0 and np.max(fb) < np.inf
+        ok = ok and (gmin >= 0.0 if allow_zero_rate else gmin >= GAMMA_HAT_MIN)
+        ok = ok and np.max(fg) <= GAMMA_HAT_MAX
+        ok = ok and np.min(fb) >= 0.0 and np.max(fb) <= BOND_MAX
     return bool(ok)
 
 
@@ -849,8 +862,8 @@ def stress_derivatives(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike,
             dW = np.where(c > 0, -c / (g + c) ** 2, 0.0)
         T = K * b * W / p
         eta = eta + T
-        deta_dphi = deta_dphi + b * W * (dK / p - K * p_phi / (p * p))
-        deta_dg = deta_dg + K * b * (dW / p - W * p_g / (p * p))
+        deta_dphi = deta_dphi + b * W * ((dK - K * (p_phi / p)) / p)
+        deta_dg = deta_dg + K * b * ((dW - W * (p_g / p)) / p)
     tau = eta * p
     dtau_dphi = deta_dphi * p + eta * p_phi
     dtau_dg = deta_dg * p + eta * p_g
@@ -903,8 +916,9 @@ def volume_fraction(p_hat: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, par
     if check:
         with np.errstate(invalid="ignore"):
             _check("p_hat", ph, ~((ph > 0.0) & np.isfinite(ph)), "0 < p_hat < inf")
-            _check("gamma_hat", g, ~((g > 0.0) & np.isfinite(g)), "0 < gamma_hat < inf")
-            _check("bond", b, ~((b >= 0.0) & np.isfinite(b)), "0 <= bond < inf (Bo*)")
+            _check("gamma_hat", g, ~((g >= GAMMA_HAT_MIN) & (g <= GAMMA_HAT_MAX)),
+                   f"{GAMMA_HAT_MIN:g} <= gamma_hat <= {GAMMA_HAT_MAX:g}")
+            _check("bond", b, ~((b >= 0.0) & (b <= BOND_MAX)), f"0 <= bond <= {BOND_MAX:g} (Bo*)")
     ph, g, b = (np.atleast_1d(x) for x in np.broadcast_arrays(ph, g, b))
     phi_c, chi, eps, a_qs, a_int = params.require("phi_c", "chi", "eps", "alpha_qs",
                                                   "alpha_int")

@@ -322,3 +322,34 @@ def test_derivative_at_phi_c_one_sided():
     assert d.dp_dphi == np.inf
     d2 = cr.pressure_derivatives(HERTZ.phi_c, 1e-3, 0.0, HERTZ)  # eps = 1.56: zero
     assert d2.dp_dphi == 0.0
+
+
+@pytest.mark.parametrize("ps", [HERTZ, HOOKE_COMPLETE, ROGNON_COMPLETE])
+def test_domain_corners_finite_on_both_paths(ps):
+    """The corners of the accepted domain give finite values (fast and reference path)."""
+    phi = np.array([1e-3, 0.3, ps.phi_a, ps.phi_c, ps.phi_c - 1e-16, ps.phi_c + 1e-16, 0.7404])
+    for g in (C.GAMMA_HAT_MIN, 1e-12, 1.0, C.GAMMA_HAT_MAX):
+        for b in (0.0, 1e-300, 1e-12, C.BOND_MAX):
+            for f in (cr.pressure, cr.stress_ratio, cr.shear_stress, cr.inertial_number):
+                fast = f(phi, g, b, ps)
+                C.USE_FAST = False
+                try:
+                    ref = f(phi, g, b, ps)
+                finally:
+                    C.USE_FAST = True
+                assert np.all(np.isfinite(fast)) and np.all(np.isfinite(ref)), (f.__name__, g, b)
+                assert np.allclose(fast, ref, rtol=1e-10), (f.__name__, g, b)
+            off = phi[phi != ps.phi_c]
+            for f in (cr.pressure_derivatives, cr.stress_derivatives):
+                assert all(np.all(np.isfinite(x)) for x in f(off, g, b, ps)), (f.__name__, g, b)
+        assert np.all(np.isfinite(cr.pressure(phi, 0.0, C.BOND_MAX, ps)))
+
+
+def test_rate_and_bond_upper_bounds():
+    with pytest.raises(ValueError, match=r"gamma_hat: 1 of 1 .*<= 100"):
+        cr.pressure(0.6, 150.0, 0.0, HERTZ)
+    with pytest.raises(ValueError, match=r"bond: .*<= 1"):
+        cr.stress_ratio(0.6, 1e-3, 2.0, HERTZ)
+    with pytest.raises(ValueError, match=r"1e-100 <= gamma_hat"):
+        cr.stress_ratio(0.6, 1e-120, 0.0, HERTZ)
+    assert cr.pressure(0.6, 1e-120, 0.0, HERTZ) >= 0.0  # the pressure has a static limit
