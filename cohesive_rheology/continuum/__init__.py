@@ -5,6 +5,10 @@
 
 from ._common import ConvergenceError, NoSteadyStateError  # noqa: F401
 from .chute import ChuteResult, chute_quadrature, solve_chute  # noqa: F401
+from .plane_shear import (  # noqa: F401
+    PlaneShearResult, equal_area_bands, flow_curve, solve_plane_shear, solve_plane_shear_scaled,
+)
 
 __all__ = ["solve_chute", "chute_quadrature", "ChuteResult", "ConvergenceError",
-           "NoSteadyStateError"]
+           "NoSteadyStateError", "solve_plane_shear", "solve_plane_shear_scaled",
+           "PlaneShearResult", "flow_curve", "equal_area_bands"]

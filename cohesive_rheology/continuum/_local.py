@@ -128,3 +128,56 @@ def tau_at_pressure(p, gamma, bond, params, gamma_reg):
     ge = np.abs(g) if gamma_reg is None else np.sqrt(g * g + gamma_reg * gamma_reg)
     T = _tau_plain(p, ge, bond, params)
     return T * (np.sign(g) if gamma_reg is None else g / ge)
+
+
+class TabulatedLaw:
+    r"""The regularised local law at one fixed pressure, tabulated for speed.
+
+    T(gamma_e) = eta p and phi(gamma_e) are evaluated with the closures (and the analytic
+    tangent dT/d gamma_e) on ``n`` points uniform in ln gamma_e between ``g_lo`` and ``g_cap``,
+    and interpolated with cubic Hermite polynomials in ln gamma_e (C^1, interpolation error
+    O(h^4): below 1e-9 relative for the default 4000 points, checked in the tests). The
+    regularisation tau_r = T(gamma_e) gamma / gamma_e is applied exactly on top. Beyond
+    ``g_cap`` (the edge of the model's domain) T is continued as T_cap gamma_e / g_cap.
+    """
+
+    def __init__(self, p: float, bond: float, params: ParameterSet, gamma_reg: float | None,
+                 g_lo: float, g_cap: float, n: int = 4000):
+        from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
+        self.p, self.gamma_reg, self.g_lo, self.g_cap = float(p), gamma_reg, g_lo, g_cap
+        x = np.linspace(np.log(g_lo), np.log(g_cap), n)
+        ge = np.exp(x)
+        st = local_state(np.full(n, p), ge, bond, params, None)
+        self._T = CubicHermiteSpline(x, st.tau, st.dtau * ge)        # dT/dx = dT/dg * g
+        self._phi = PchipInterpolator(x, st.phi)
+        # continuation beyond the domain edge: Newtonian with the secant slope T/g there
+        # (positive: the tangent at the edge can be negative, which would be unbounded
+        # anti-diffusion)
+        self._T_cap = float(st.tau[-1])
+        self._dT_cap = self._T_cap / g_cap
+        self._phi_cap = float(st.phi[-1])
+
+    def state(self, gamma: np.ndarray) -> LocalState:
+        """LocalState at the rates ``gamma`` (any sign)."""
+        g = np.asarray(gamma, dtype=float)
+        gr = self.gamma_reg
+        ge = np.abs(g) if gr is None else np.sqrt(g * g + gr * gr)
+        if np.any(ge <= 0.0):
+            raise FloatingPointError("zero shear rate with the regularisation switched off")
+        gi = np.clip(ge, self.g_lo, self.g_cap)
+        x = np.log(gi)
+        T = self._T(x)
+        dT = self._T(x, 1) / gi
+        phi = self._phi(x)
+        over = ge > self.g_cap
+        if np.any(over):
+            T = np.where(over, self._T_cap + self._dT_cap * (ge - self.g_cap), T)
+            dT = np.where(over, self._dT_cap, dT)
+            phi = np.where(over, self._phi_cap, phi)
+        if np.any(ge < self.g_lo):
+            raise ValueError(f"rate below the table (gamma_e < {self.g_lo:g})")
+        eta = T / self.p
+        if gr is None:
+            return LocalState(phi, np.sign(g) * T, dT, eta)
+        return LocalState(phi, T * g / ge, dT * (g / ge) ** 2 + T * gr * gr / ge ** 3, eta)
