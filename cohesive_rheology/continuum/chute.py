@@ -143,7 +143,10 @@ def _check_inputs(theta_deg, depth, diameter, gravity, bond, n_cells):
     h = float(depth)
     if not (h > 0 and math.isfinite(h)):
         raise ValueError(f"depth must be a positive finite number in m, got {depth!r}")
-    if not h / float(diameter) >= 2.0:
+    d = float(diameter)
+    if not (d > 0 and math.isfinite(d)):
+        raise ValueError(f"diameter must be a positive finite number in m, got {diameter!r}")
+    if not h / d >= 2.0:
         raise ValueError(f"depth / diameter must be >= 2 (a continuum needs several grains), "
                          f"got {h / float(diameter):g}")
     g = float(gravity)
@@ -354,7 +357,7 @@ def chute_quadrature(params: ParameterSet, *, theta_deg: float, depth: float, di
         return y[0] - h
     hit.terminal = True
 
-    p0 = 1e-14 * p_max
+    p0 = 1e-10 * p_max   # the first 1e-10 of the pressure range: u contribution ~ 1e-15 H
     y0 = [p0 / (g_hat * c * state(p0)[1]), 0.0]
     sol = solve_ivp(rhs, (p0, p_max), y0, method="DOP853", rtol=rtol, atol=1e-14 * h,
                     events=hit, dense_output=True)
