@@ -129,7 +129,7 @@ def test_plane_shear_monotone_law_gives_linear_couette():
     # noncohesive, intermediate/inertial: monotone at fixed p -> perturbation decays, linear u
     r = solve_plane_shear_scaled(PS, gap_hat=40.0, gamma_mean=1e-4, bond=0.0, p_hat=1e-4,
                                  n_cells=20, perturbation=1e-2, steady_tol=1e-7)
-    assert r.info["steady_reason"] in ("homogeneous", "nearly homogeneous")
+    assert r.info["steady_reason"] == "homogeneous"
     np.testing.assert_allclose(r.gamma_hat, 1e-4, rtol=1e-5)
     # wall condition: int gamma dz = U exactly (conservation of the finite-volume scheme)
     assert r.info["u_top_hat"] == pytest.approx(1e-4 * 40.0, rel=1e-10)

@@ -528,11 +528,11 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
             # relative rate of change of the deviation is small too, or that it has died out
             dev_change = float(np.max(np.abs(g.value - g_old)) / max(
                 np.max(np.abs(g.value - gm)), 1e-300) / (dt * gm))
-            if dev < 1e-8:
-                steady_reason = "homogeneous"
+            if dev < 1e-4 * max(perturbation, 1e-12):
+                steady_reason = "homogeneous"        # the perturbation decayed 1e4-fold
                 break
-            if dev_change < 1e-3:
-                steady_reason = "banded" if dev > 1e-2 else "nearly homogeneous"
+            if dev_change < 1e-3 and dev > 5.0 * perturbation:
+                steady_reason = "banded"
                 break
         if progress and (steps % 50 == 0 or progress == 2):
             print(f"step {steps} strain {t * gm:.4g} dt*gm {dt * gm:.3g} sweeps {k + 1} "
