@@ -149,3 +149,12 @@ def test_plane_shear_nonconvergence_raises():
         solve_plane_shear_scaled(ps, gap_hat=100.0, gamma_mean=2e-4, bond=1e-5, p_hat=6.8e-6,
                                  xi_d=2.0, n_cells=50, max_strain=5.0, regularization=1e-2)
     assert "gamma_hat" in e.value.state
+
+
+def test_regularisation_harmless_in_cohesive_chute():
+    # plug creep ~ gamma_r: changing gamma_r by 3x moves u by < 1e-4 (docs/continuum.md)
+    kw = {**KW, "theta_deg": 20.0}
+    a = solve_chute(PS, bond=4e-6, n_cells=100, regularization=1e-6, **kw)
+    b = solve_chute(PS, bond=4e-6, n_cells=100, regularization=3e-6, **kw)
+    assert np.max(np.abs(a.u_hat - b.u_hat)) / a.u_hat.max() < 1e-4
+    assert a.plug_depth() == pytest.approx(b.plug_depth(), rel=1e-3)
