@@ -16,7 +16,7 @@ from ._common import ConvergenceError
 __all__ = ["run_demo"]
 
 
-def run_demo(outdir: Path, *, max_strain: float = 1900.0) -> list[Path]:
+def run_demo(outdir: Path, *, max_strain: float = 1850.0) -> list[Path]:
     """Write the demo figures into ``outdir``; return their paths.
 
     1. Chute, hertz-vdw mu = 0.1, theta = 20 deg, H = 40 d, Bo* = 0, 2e-6, 4e-6: velocity
