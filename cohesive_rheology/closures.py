@@ -155,15 +155,17 @@ def _power(x, a: float):
     return x ** a
 
 
-def _valid_fast(fp, fg, fb, allow_zero_rate: bool) -> bool:
-    """Cheap range check with min/max (NaN propagates and fails)."""
+def _block_stats(fp, fg, fb, allow_zero_rate: bool, check: bool):
+    """(valid, max Bo*, min gamma_hat) of a block with min/max reductions (NaN fails them)."""
+    gmin = float(np.min(fg))
+    bmax = float(np.max(fb))
+    if not check:
+        return True, bmax, gmin
     with np.errstate(invalid="ignore"):
-        ok = 0.0 < np.min(fp) and np.max(fp) < PHI_MAX
-        gmin = np.min(fg)
-        ok = ok and (gmin >= 0.0 if allow_zero_rate else gmin >= GAMMA_HAT_MIN)
-        ok = ok and np.max(fg) <= GAMMA_HAT_MAX
-        ok = ok and np.min(fb) >= 0.0 and np.max(fb) <= BOND_MAX
-    return bool(ok)
+        ok = (0.0 < np.min(fp) and np.max(fp) < PHI_MAX
+              and (gmin >= 0.0 if allow_zero_rate else gmin >= GAMMA_HAT_MIN)
+              and np.max(fg) <= GAMMA_HAT_MAX and np.min(fb) >= 0.0 and bmax <= BOND_MAX)
+    return bool(ok), bmax, gmin
 
 
 def _block(ph, gg, bb, mode, c, k_coh, rognon, any_coh, any_zero_rate):
@@ -294,10 +296,11 @@ def _fast(phi, gamma_hat, bond, params, mode, check, allow_zero_rate=False):
             ph, gg, bb = (x[:i1 - i0] if x.shape[0] == m and n > m else x[i0:i1]
                           for x in (fp, fg, fb))
             # validation and the per-block switches work on data already in cache
-            if check and not _valid_fast(ph, gg, bb, allow_zero_rate):
+            ok, bmax, gmin = _block_stats(ph, gg, bb, allow_zero_rate, check)
+            if not ok:
                 _inputs(phi, gamma_hat, bond, check=True, allow_zero_rate=allow_zero_rate)
-            any_coh = bool(np.max(bb) > 0.0)
-            any_zero = allow_zero_rate and bool(np.min(gg) == 0.0)
+            any_coh = bmax > 0.0
+            any_zero = allow_zero_rate and gmin == 0.0
             out[i0:i1] = _block(ph, gg, bb, mode, c, k_coh, rognon, any_coh, any_zero)
     return float(out[0]) if scalar else out.reshape(shape)
 
