@@ -613,13 +613,13 @@ def _stress_ratio_from(phi, g, b, p, params: ParameterSet):
     inert = g / np.sqrt(p)
     eta_star = eta_noncohesive(inert, g, params)
     if not np.any(b > 0.0):
-        return np.broadcast_to(eta_star, np.broadcast(phi, g, b).shape) + 0.0, inert
+        return np.broadcast_to(eta_star, np.broadcast(phi, g, b).shape) + 0.0
     (a4,) = params.require("alpha_4")
     if params.cohesion == "rognon":
         a5, phi_a = params.require("alpha_5", "phi_a")
-        return eta_cohesive_rognon(eta_star, phi, g, b, p, a5, phi_a, a4), inert
+        return eta_cohesive_rognon(eta_star, phi, g, b, p, a5, phi_a, a4)
     (a3,) = params.require("alpha_3")
-    return eta_cohesive(eta_star, phi, g, b, p, a3, a4), inert
+    return eta_cohesive(eta_star, phi, g, b, p, a3, a4)
 
 
 def stress_ratio(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: ParameterSet, *,
@@ -660,7 +660,7 @@ def stress_ratio(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: 
         return fast
     phi, g, b, scalar = _inputs(phi, gamma_hat, bond, check=check)
     p = _blend(*_pressure_terms(phi, g, b, params))
-    eta, _ = _stress_ratio_from(phi, g, b, p, params)
+    eta = _stress_ratio_from(phi, g, b, p, params)
     return _out(eta, scalar)
 
 
@@ -672,7 +672,7 @@ def shear_stress(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: 
         return fast
     phi, g, b, scalar = _inputs(phi, gamma_hat, bond, check=check)
     p = _blend(*_pressure_terms(phi, g, b, params))
-    eta, _ = _stress_ratio_from(phi, g, b, p, params)
+    eta = _stress_ratio_from(phi, g, b, p, params)
     return _out(eta * p, scalar)
 
 

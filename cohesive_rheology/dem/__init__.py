@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .result import BlockAverage, ShearResult, block_average, ratio_average, result_from_samples
-from .scene import Scene
+from .scene import Scene, check_run_lengths
 
 __all__ = [
     "Scene",
@@ -87,16 +87,9 @@ def run(
     -------
     ShearResult
     """
-    if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be a cohesive_rheology.dem.Scene, got {type(scene).__name__}")
+    strain, average_strain = check_run_lengths(scene, strain, average_strain)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    strain = float(strain)
-    average_strain = float(average_strain)
-    if not strain > 0:
-        raise ValueError(f"strain must be > 0, got {strain}")
-    if not 0 < average_strain <= strain:
-        raise ValueError(f"average_strain must be in (0, strain={strain}], got {average_strain}")
     if target_rel_err is not None and not target_rel_err > 0:
         raise ValueError(f"target_rel_err must be > 0 or None, got {target_rel_err}")
     if max_strain is not None and max_strain < strain:

@@ -61,7 +61,7 @@ from ._lammps_lib import (
     mpiexec_path,
 )
 from .result import ShearResult, code_version, result_from_samples
-from .scene import Scene
+from .scene import Scene, check_run_lengths
 
 __all__ = [
     "run_lammps",
@@ -262,14 +262,7 @@ def run_lammps(
     """
     if kw:
         raise ValueError(f"unknown options for the LAMMPS engine: {sorted(kw)}")
-    if not isinstance(scene, Scene):
-        raise ValueError(f"scene must be a Scene, got {type(scene).__name__}")
-    strain = float(strain)
-    average_strain = float(average_strain)
-    if not strain > 0:
-        raise ValueError(f"strain must be > 0, got {strain}")
-    if not 0 < average_strain <= strain:
-        raise ValueError(f"average_strain must be in (0, strain={strain}], got {average_strain}")
+    strain, average_strain = check_run_lengths(scene, strain, average_strain)
     if isinstance(ranks, bool) or not isinstance(ranks, (int, np.integer)) or ranks < 1:
         raise ValueError(f"ranks must be a positive integer, got {ranks!r}")
     if target_rel_err is not None and not target_rel_err > 0:

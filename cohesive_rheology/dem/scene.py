@@ -346,3 +346,23 @@ class Scene:
         if extra:
             raise ValueError(f"unknown Scene fields {sorted(extra)}; valid: {sorted(names)}")
         return cls(**data)
+
+
+def check_run_lengths(scene: "Scene", strain: float, average_strain: float) -> tuple[float, float]:
+    """Validate the arguments every engine's ``run`` shares; return (strain, average_strain).
+
+    Raises
+    ------
+    ValueError
+        ``scene`` is not a :class:`Scene`, ``strain <= 0``, or ``average_strain`` outside
+        ``(0, strain]``.
+    """
+    if not isinstance(scene, Scene):
+        raise ValueError(f"scene must be a cohesive_rheology.dem.Scene, got {type(scene).__name__}")
+    strain = float(strain)
+    average_strain = float(average_strain)
+    if not strain > 0:
+        raise ValueError(f"strain must be > 0, got {strain}")
+    if not 0 < average_strain <= strain:
+        raise ValueError(f"average_strain must be in (0, strain={strain}], got {average_strain}")
+    return strain, average_strain
