@@ -6,6 +6,7 @@ tests take seconds; the kill test really kills a sweep process with SIGKILL mid-
 
 from __future__ import annotations
 
+import math
 import signal
 import subprocess
 import sys
@@ -220,3 +221,52 @@ def test_a_crashing_worker_is_recorded_and_the_sweep_goes_on(tmp_path):
     bad = df[df["status"] == "failed"]
     assert list(bad["seed"]) == [3] and "worker process died" in bad.iloc[0]["failure"]
     assert df["key"].is_unique and len(df) == 5
+
+
+LAMMPS_TOML = """
+name = "tiny-lammps"
+output = "{out}"
+engine = "lammps"
+[run]
+strain = 0.6
+average_strain = 0.3
+[scene]
+mu = 0.1
+n_particles = 200
+seed = 2
+[[points]]
+phi = 0.60
+gamma_hat = 2e-2
+"""
+
+
+def test_lammps_engine_end_to_end(tmp_path):
+    """A TOML sweep with engine = "lammps": one tiny scene run by LAMMPS, its CSV row with
+    provenance engine = lammps, and a rerun that skips it (the tiny run of test_lammps.py)."""
+    from cohesive_rheology.dem import _lammps_lib as lib
+
+    try:
+        lib.load_lammps()
+    except lib.LammpsMissingError:
+        pytest.skip('needs pip install "cohesive-rheology[lammps]"')
+    path = tmp_path / "lammps.toml"
+    path.write_text(LAMMPS_TOML.format(out=tmp_path / "dem" / "tiny-lammps.csv"))
+    s = sw.load_sweep(path)
+    assert [p.engine for p in s.points] == ["lammps"]
+    rep = sw.run_sweep(s, workers=0, progress=False)
+    assert (rep.ran, rep.ok) == (1, 1), rep.failures
+    df = sw.read_results(s.output)
+    assert len(df) == 1
+    row = df.iloc[0]
+    assert row["engine"] == "lammps" and row["status"] == "ok"
+    assert row["key"] == s.points[0].key and row["sweep"] == "tiny-lammps"
+    for c in sw.PROVENANCE_COLUMNS:
+        assert c in df.columns, c
+    assert row["n_particles"] == 200 and row["seed"] == 2 and row["phi"] == 0.60
+    sc = s.points[0].scene
+    assert row["steps"] == math.ceil(0.6 * sc.steps_per_strain)
+    assert row["pressure"] > 0 and row["shear_stress"] > 0 and row["pressure_err"] > 0
+    assert 0.05 < row["stress_ratio"] < 2
+    assert row["wall_time"] > 0 and str(row["code_version"])
+    again = sw.run_sweep(s, workers=0, progress=False)
+    assert (again.skipped, again.ran) == (1, 0)
