@@ -252,3 +252,63 @@ def test_input_validation():
         cal.calibrate(df, BASE, min_share=0.3)
     with pytest.raises(ValueError, match="on_missing"):
         cal.calibrate(df, BASE, on_missing="ignore")
+
+
+# ---------------------------------------------------------------------------------------------
+# the committed dataset: real runs that the Appendix A check found inhomogeneous
+# ---------------------------------------------------------------------------------------------
+
+from pathlib import Path  # noqa: E402
+
+DEM = Path(__file__).resolve().parents[1] / "data" / "dem"
+HELD = ("phi_c", "chi", "eps", "alpha_qs", "alpha_int", "phi_a", "alpha_coh1")
+
+
+def _flip_to_good(df, idx):
+    """The same rows with the failed ones relabelled ok/homogeneous (what a fit must not do)."""
+    d = df.copy()
+    d.loc[idx, "status"] = "ok"
+    d.loc[idx, "homogeneous"] = True
+    return d
+
+
+@pytest.mark.parametrize("files,mu,steps,fixed", [
+    # the banded state of validation/dem_homogeneity.py (phi = 0.51, Bo* = 1e-3,
+    # gamma_hat = 3e-3, N = 1000) beside the N = 500 cohesive runs: a cohesive-step candidate
+    (("banded-mu0.1.csv", "cohesive-mu0.1.csv"), 0.1, ("cohesive",), ()),
+    # the run at phi_c(mu = 0.3), Bo* = 1e-2, gamma_hat = 3e-3 that sheared in a band: a
+    # candidate of the critical step of the Table I completion
+    (("inertial-mu0.3-0.5.csv", "critical-mu0.3-0.5-N2000.csv"), 0.3, ("inertial", "critical"),
+     HELD),
+])
+def test_committed_inhomogeneous_runs_are_failed_and_never_fitted(files, mu, steps, fixed):
+    from cohesive_rheology.dem.result import HOMOGENEITY_PHI_TOL, HOMOGENEITY_VELOCITY_TOL
+
+    paths = [DEM / f for f in files]
+    for p in paths:
+        assert p.exists(), f"{p} is part of the committed dataset"
+    df = cal.load_dataset(paths)
+    df = df[np.isclose(df["mu"].astype(float), mu)]
+    bad = df[df["status"] != "ok"]
+    assert len(bad) >= 1
+    # recorded with its reason and the Appendix A measures that triggered it
+    assert bad["failure"].astype(str).str.startswith("inhomogeneous shear (Appendix A)").all()
+    assert (bad["homogeneous"].astype(str).str.lower() == "false").all()
+    assert ((bad["homogeneity_velocity"] > HOMOGENEITY_VELOCITY_TOL)
+            | (bad["homogeneity_phi"] > HOMOGENEITY_PHI_TOL)).all()
+    assert (bad["pressure"] > 0).all()  # a finished run, failed by classification only
+    good = cal.good_points(df, mu=mu)
+    assert not set(bad.index) & set(good.index)
+    assert good.attrs["excluded"]["status not ok (failed/inhomogeneous run)"] == len(bad)
+    base = cr.parameter_set("hookean-vdw", mu).published()
+    if "inertial" not in steps:
+        base = cr.parameter_set("hookean-vdw", mu)
+    kw = dict(on_missing="raise", steps=steps, fixed=fixed)
+    fit = cal.calibrate(df, base, **kw)
+    used = {i for st in fit.steps.values() for i in st.points}
+    assert used and not used & set(bad.index)
+    # ... and they would have been selected had they been labelled good: the exclusion is what
+    # keeps them out
+    flipped = cal.calibrate(_flip_to_good(df, bad.index), base, **kw)
+    used_f = {i for st in flipped.steps.values() for i in st.points}
+    assert set(bad.index) & used_f

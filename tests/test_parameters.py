@@ -25,16 +25,13 @@ def test_table_I(mu, phi_c, chi, eps, a_qs, a_int, a_coh1, eta_s, a3):
     assert (ps.phi_a, ps.I_0, ps.alpha_1, ps.beta_1, ps.gamma_hat_0, ps.alpha_2, ps.beta_2,
             ps.alpha_4) == (0.45, 0.32, 0.37, 1.5, 0.1, 0.2, 1.0, 0.1)
     assert ps.uncertainties["phi_c"] == 0.001
-    # the two illegible values are never guessed: fitted from the project's DEM (mu = 0.1,
-    # data/fits/hookean-vdw-mu0.1-rows.csv) or missing
+    # the two illegible values are never guessed: fitted from the project's DEM
+    # (data/fits/hookean-vdw-mu<mu>-rows.csv, Table I completed), and missing in the paper's set
     for name in ("alpha_inert", "alpha_coh2"):
-        if mu == 0.1:
-            assert ps.sources[name].startswith("fitted: data/dem/")
-            assert ps.uncertainties[name] > 0
-        else:
-            assert getattr(ps, name) is None
-            assert "illegible" in ps.missing[name]
-    assert ps.complete == (mu == 0.1)
+        assert ps.sources[name].startswith("fitted: data/dem/")
+        assert ps.uncertainties[name] > 0
+        assert getattr(ps.published(), name) is None
+    assert ps.complete
 
 
 def test_hertz_section_VI():
@@ -69,11 +66,14 @@ def test_unknown_names_list_what_exists():
 def test_fitted_rows_match_fit_file():
     import csv
     root = Path(__file__).resolve().parents[1]
-    rows = list(csv.DictReader(open(root / "data" / "fits" / "hookean-vdw-mu0.1-rows.csv")))
-    ps = cr.parameter_set("hookean-vdw", 0.1)
-    for r in rows:
-        assert getattr(ps, r["name"]) == float(r["value"])
-        assert ps.uncertainties[r["name"]] == float(r["uncertainty"])
+    for mu in (0.1, 0.3, 0.5):
+        rows = list(csv.DictReader(open(root / "data" / "fits" / f"hookean-vdw-mu{mu:g}-rows.csv")))
+        ps = cr.parameter_set("hookean-vdw", mu)
+        assert {r["name"] for r in rows} == {"alpha_inert", "alpha_coh2"}
+        for r in rows:
+            assert getattr(ps, r["name"]) == float(r["value"])
+            assert ps.uncertainties[r["name"]] == float(r["uncertainty"])
+            assert ps.sources[r["name"]] == r["source"]
 
 
 def test_frozen_and_replace():
@@ -100,3 +100,41 @@ def test_published_drops_fitted_values():
     assert pub.phi_c == ps.phi_c and pub.sources["phi_c"] == "Table I"
     hertz = cr.parameter_set("hertz-vdw", 0.1)
     assert hertz.published() is hertz  # nothing fitted there
+
+
+HOOKEAN_SETS = [("hookean-vdw", 0.1), ("hookean-vdw", 0.3), ("hookean-vdw", 0.5),
+                ("hookean-rognon", 0.1)]
+
+
+@pytest.mark.parametrize("name,mu", HOOKEAN_SETS, ids=[f"{n}-{m}" for n, m in HOOKEAN_SETS])
+def test_every_hookean_closure_works(name, mu):
+    """Issue 5: with the fitted alpha_inert and alpha_coh2 (Table I completed from the
+    project's DEM, data/fits/hookean-vdw-mu<mu>-tableI-completion.json) every Hookean set is
+    complete and every closure returns finite values in every regime of Eq. (10): below and
+    above phi_c, quasistatic to inertial rates, Bo* = 0 to 1e-2."""
+    import numpy as np
+
+    ps = cr.parameter_set(name, mu)
+    assert ps.complete, ps.missing_names
+    for n in ("alpha_inert", "alpha_coh2"):
+        if name == "hookean-vdw":   # the illegible Table I values: fitted, with an error
+            assert ps.sources[n].startswith("fitted: data/dem/"), ps.sources[n]
+            assert 0 < ps.uncertainties[n] < getattr(ps, n)
+    phi, g, b = np.meshgrid([0.45, 0.52, ps.phi_c - 0.01, ps.phi_c, ps.phi_c + 0.01, 0.64],
+                            [1e-6, 1e-4, 1e-2, 1e-1], [0.0, 1e-4, 1e-2], indexing="ij")
+    phi, g, b = phi.ravel(), g.ravel(), b.ravel()
+    p = cr.pressure(phi, g, b, ps)
+    assert np.all(np.isfinite(p)) and np.all(p > 0)
+    eta = cr.stress_ratio(phi, g, b, ps)
+    assert np.all(np.isfinite(eta)) and np.all(eta[phi > ps.phi_a] > 0)
+    np.testing.assert_allclose(cr.shear_stress(phi, g, b, ps), eta * p, rtol=1e-10)
+    assert np.all(np.isfinite(cr.inertial_number(phi, g, b, ps)))
+    assert len(np.asarray(cr.regime(phi, g, b, ps))) == phi.size
+    nc = b == 0
+    np.testing.assert_allclose(cr.pressure_noncohesive(phi[nc], g[nc], ps), p[nc], rtol=1e-10)
+    off = ~np.isclose(phi, ps.phi_c)  # d p/d phi is one-sided (+inf for eps < 1) at phi_c
+    d = cr.pressure_derivatives(phi[off], g[off], b[off], ps)
+    np.testing.assert_allclose(d.p, p[off], rtol=1e-10)
+    assert np.all(np.isfinite(d.dp_dphi)) and np.all(d.dp_dgamma >= 0)
+    s = cr.stress_derivatives(phi[off], g[off], b[off], ps)
+    assert np.all(np.isfinite(s.eta)) and np.all(np.isfinite(s.dtau_dgamma))

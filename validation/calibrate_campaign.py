@@ -7,9 +7,12 @@ Inputs: every ``data/dem/*.csv`` (sweep output, good rows only).
 Outputs:
 * ``data/fits/hookean-vdw-mu0.1-N<N>.json`` -- the free fit of each system size N (values,
   errors, correlations, selections);
-* ``data/fits/hookean-vdw-mu0.1-tableI-completion.json`` -- alpha_inert and alpha_coh2 fitted
-  with the other Table I constants held;
-* ``data/fits/hookean-vdw-mu0.1-rows.csv`` -- rows for cohesive_rheology/data/parameter_sets.csv;
+* ``data/fits/hookean-vdw-mu<mu>-tableI-completion.json`` (mu = 0.1, 0.3, 0.5) -- alpha_inert
+  and alpha_coh2 fitted with the other Table I constants held;
+* ``data/fits/hookean-vdw-mu<mu>-rows.csv`` -- rows for cohesive_rheology/data/parameter_sets.csv
+  (``--update-parameter-sets`` writes them into that file);
+* ``data/fits/hookean-vdw-mu<mu>-N500.json`` (mu = 0.3, 0.5) -- free fits of the inertial step
+  (N = 500) and of the critical step (N = 2000 runs at phi_c);
 * ``docs/calibration.md`` -- the workflow, the dataset and its CPU cost, ours vs Table I.
 """
 
@@ -37,8 +40,19 @@ FITS = ROOT / "data" / "fits"
 def fit_path(n: int) -> Path:
     return FITS / f"hookean-vdw-mu0.1-N{n}.json"
 #: Table I completed: alpha_inert and alpha_coh2 fitted with every other Table I constant held
-COMPLETION = FITS / "hookean-vdw-mu0.1-tableI-completion.json"
-ROWS = FITS / "hookean-vdw-mu0.1-rows.csv"
+def completion_path(mu: float) -> Path:
+    return FITS / f"hookean-vdw-mu{mu:g}-tableI-completion.json"
+
+
+def rows_path(mu: float) -> Path:
+    return FITS / f"hookean-vdw-mu{mu:g}-rows.csv"
+
+
+COMPLETION = completion_path(0.1)
+ROWS = rows_path(0.1)
+PARAMETER_FILE = ROOT / "cohesive_rheology" / "data" / "parameter_sets.csv"
+#: friction coefficients of Table I
+MUS = (0.1, 0.3, 0.5)
 #: the constants Table I prints (held in the completion fit)
 TABLE_I_HELD = ("phi_c", "chi", "eps", "alpha_qs", "alpha_int", "phi_a", "alpha_coh1")
 DOC = ROOT / "docs" / "calibration.md"
@@ -90,10 +104,12 @@ def failures_table(df: pd.DataFrame) -> str:
     bad = df[df["status"] != "ok"]
     if not len(bad):
         return "No run failed."
-    lines = ["| sweep | phi | gamma_hat | Bo* | reason |", "|---|---|---|---|---|"]
+    lines = ["| sweep | mu | phi | gamma_hat | Bo* | N | seed | strain | reason |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for _, r in bad.iterrows():
-        lines.append(f"| {r['sweep']} | {r['phi']:g} | {r['gamma_hat']:g} | {r['bond']:g} | "
-                     f"{r['failure']} |")
+        lines.append(f"| {r['sweep']} | {r['mu']:g} | {r['phi']:g} | {r['gamma_hat']:g} | "
+                     f"{r['bond']:g} | {int(r['n_particles'])} | {int(r['seed'])} | "
+                     f"{r['strain']:.3g} | {r['failure']} |")
     return "\n".join(lines)
 
 
@@ -130,20 +146,127 @@ def summary_lines(free, sizes, comp, n_c) -> list[str]:
     out.append("- Table I: phi_c = 0.614 ± 0.001, chi = 2.08 ± 0.02, eps = 1.00 ± 0.01, "
                "alpha_int = 0.15, phi_a = 0.45 ± 0.01, alpha_coh1 = 0.15, eta_s = 0.268, "
                "alpha_3 = 0.23, alpha_4 = 0.1.")
-    out.append(f"- Table I completed (N = {n_c}, other constants held): alpha_inert = "
+    out.append(f"- Table I completed (mu = 0.1, N = {n_c}, other constants held): alpha_inert = "
                f"{_ve(comp, 'inertial', 'alpha_inert')}, alpha_coh2 = "
                f"{_ve(comp, 'critical', 'alpha_coh2')}.")
     return out
 
 
+def contributing_files(fit: cal.CalibrationResult, df: pd.DataFrame) -> str:
+    """The data files whose rows entered the steps of ``fit`` (its provenance string)."""
+    idx = sorted({i for st in fit.steps.values() for i in st.points})
+    files = sorted(set(df.loc[idx, "source_file"])) if idx else []
+    return " + ".join(str(Path(f).relative_to(ROOT)) for f in files) or "<no rows>"
+
+
+def completion(df: pd.DataFrame, base: cr.ParameterSet, n_particles: int | None,
+               steps=("inertial", "critical")) -> cal.CalibrationResult:
+    """alpha_inert (Eq. 9) and alpha_coh2 (Eq. 12) with every other Table I constant held."""
+    comp = cal.calibrate(df, base, dataset="?", on_missing="skip", n_particles=n_particles,
+                         steps=steps, fixed=TABLE_I_HELD)
+    comp.dataset = contributing_files(comp, df)
+    return comp
+
+
+def completion_rows(comp: cal.CalibrationResult, base: cr.ParameterSet) -> list[dict[str, str]]:
+    """Rows for parameter_sets.csv: the fitted constants with the notes of the data file."""
+    rows = cal.parameter_rows(comp, base)
+    for r in rows:
+        r["note"] += "; Table I value illegible"
+        st = comp.steps[comp.fitted[r["name"]][2]]
+        if st.redchi > 20:
+            r["note"] += ("; the large chi^2 says Table I's alpha_int and exponent do not "
+                          "describe our phi_c data: a rough value")
+        if r["name"] == "alpha_inert" and base.mu != 0.1:
+            r["note"] += ("; N = 500 runs (at mu = 0.1 the N = 500 and N = 2000 completions "
+                          "agree, docs/calibration.md)")
+    return rows
+
+
+def update_parameter_sets(rows: list[dict[str, str]]) -> None:
+    """Replace the (set, mu, name) rows of the package data file by ``rows``.
+
+    The Rognon set at mu = 0.1 keeps Table I's (illegible) alpha_inert (Sec. VI B), so its row
+    follows the Hookean + vdW mu = 0.1 fit.
+    """
+    import csv
+
+    with PARAMETER_FILE.open(newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        fields = reader.fieldnames
+        data = list(reader)
+    new = {(r["set"], f"{float(r['mu']):g}", r["name"]): r for r in rows}
+    for r in rows:
+        if r["set"] == "hookean-vdw" and float(r["mu"]) == 0.1 and r["name"] == "alpha_inert":
+            note = r["note"].replace("; Table I value illegible", "")
+            new[("hookean-rognon", "0.1", "alpha_inert")] = dict(
+                r, set="hookean-rognon",
+                note="Sec. VI B keeps the Hookean Table I value (illegible); the inertial regime "
+                     "is noncohesive, so the Hookean + vdW fit applies: " + note)
+    hit = set()
+    for i, d in enumerate(data):
+        k = (d["set"], f"{float(d['mu']):g}", d["name"])
+        if k in new:
+            data[i] = {f: new[k].get(f, "") for f in fields}
+            hit.add(k)
+    if set(new) - hit:
+        raise SystemExit(f"parameter_sets.csv has no rows for {sorted(set(new) - hit)}")
+    with PARAMETER_FILE.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=fields, lineterminator="\n")
+        w.writeheader()
+        w.writerows(data)
+
+
+def completion_table(comps: dict) -> str:
+    lines = ["| mu | constant | ours | Table I | step (points) | reduced chi-square | data |",
+             "|---|---|---|---|---|---|---|"]
+    for mu, comp in comps.items():
+        for n, (v, e, s) in comp.fitted.items():
+            val, unc = cal._fmt(v, e)
+            st = comp.steps[s]
+            lines.append(f"| {mu:g} | `{n}` | {val} ± {unc} | missing (illegible) | {s} "
+                         f"({st.n_points}) | {st.redchi:.3g} | {comp.dataset} |")
+        for s, why in comp.skipped.items():
+            lines.append(f"| {mu:g} | ({s} step) | not fitted | | | | {why[:120]} |")
+    return "\n".join(lines)
+
+
+def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult,
+                       n_c: int) -> str:
+    """Why N = 500 inertial runs are enough for alpha_inert with Table I's phi_c held."""
+    if "inertial" not in comp.steps or "inertial" not in check.steps:
+        return ""
+    v1, e1 = comp.steps["inertial"].values["alpha_inert"], comp.steps["inertial"].stderr[
+        "alpha_inert"]
+    v0, e0 = check.steps["inertial"].values["alpha_inert"], check.steps["inertial"].stderr[
+        "alpha_inert"]
+    d = (v0 - v1) / math.hypot(e0, e1)
+    return ("System size of the alpha_inert completions: holding Table I's phi_c while the "
+            "N = 500 runs have a finite-size phi_c about 0.003 lower could bias alpha_inert, so "
+            "the mu = 0.1 completion was repeated on the N = 500 runs alone: alpha_inert = "
+            f"{cal._fmt(v0, e0)[0]} ± {cal._fmt(v0, e0)[1]} ({check.steps['inertial'].n_points} "
+            f"points) against {cal._fmt(v1, e1)[0]} ± {cal._fmt(v1, e1)[1]} at N = {n_c} "
+            f"({d:+.1f} combined errors).  The shift is harmless here (the selected points sit "
+            "0.01-0.06 below phi_c, where 0.003 changes (phi_c - phi)^chi less than the noise), "
+            "and the N = 500 free fits shift phi_c by the same amount at mu = 0.3 and less at "
+            "mu = 0.5, so the mu = 0.3 and 0.5 completions use the existing N = 500 inertial "
+            "runs and spend the CPU on the N = 2000 runs at phi_c instead.")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--figures", action="store_true", help="also redraw docs/figures/fig*.png")
+    ap.add_argument("--update-parameter-sets", action="store_true",
+                    help="write the completion rows into cohesive_rheology/data/parameter_sets.csv")
     args = ap.parse_args()
     files, df = dataset()
     rel = [str(Path(f).relative_to(ROOT)) for f in files]
     base = cr.parameter_set("hookean-vdw", 0.1).published()
-    sizes = sorted(int(n) for n in set(df.loc[np.isclose(df["mu"], 0.1), "n_particles"]))
+    good01 = cal.good_points(df, mu=0.1)
+    # system sizes with a campaign of good mu = 0.1 rows (the two N = 1000 rows of
+    # banded-mu0.1, the failure-path check, get no fit of their own)
+    counts = good01["n_particles"].astype(int).value_counts()
+    sizes = sorted(int(n) for n, c in counts.items() if c >= 10)
     free: dict[int, cal.CalibrationResult] = {}
     for n in sizes:
         files_n = sorted(set(df.loc[df["n_particles"] == n, "source_file"]))
@@ -156,28 +279,41 @@ def main() -> int:
     # the completion of Table I: the largest N whose inertial and critical steps both worked
     n_c = max((n for n in sizes if {"inertial", "critical"} <= set(free[n].steps)),
               default=sizes[0])
-    files_c = sorted(set(df.loc[df["n_particles"] == n_c, "source_file"]))
-    name_c = " + ".join(str(Path(f).relative_to(ROOT)) for f in files_c)
-    comp = cal.calibrate(df, base, dataset=name_c, on_missing="skip", n_particles=n_c,
-                         steps=("inertial", "critical"), fixed=TABLE_I_HELD)
-    print("--- Table I completion")
-    print(comp.summary())
-    comp.save(COMPLETION)
-    cal.write_parameter_rows(cal.parameter_rows(comp, base), ROWS)
-    print(f"wrote {FITS}/*.json and {ROWS}")
-    # phi_c(mu): the inertial step at the other friction coefficients
+    comps: dict[float, cal.CalibrationResult] = {}
+    bases: dict[float, cr.ParameterSet] = {0.1: base}
+    comps[0.1] = completion(df, base, n_c)
+    # N = 500 check of the inertial completion at mu = 0.1 (the mu = 0.3, 0.5 completions use
+    # N = 500 inertial runs): same constants held, N = 500 rows only
+    check500 = completion(df, base, 500, steps=("inertial",))
+    # the completions at mu = 0.3, 0.5: inertial (N = 500) and critical (N = 2000) rows
     by_mu: dict[float, cal.CalibrationResult] = {}
-    for mu in (0.3, 0.5):
+    for mu in MUS[1:]:
         sub = df[np.isclose(df["mu"], mu)]
         if not len(sub):
             continue
-        files_m = sorted(set(sub["source_file"]))
-        by_mu[mu] = cal.calibrate(
-            sub, cr.parameter_set("hookean-vdw", mu), on_missing="skip", steps=("inertial",),
-            dataset=" + ".join(str(Path(f).relative_to(ROOT)) for f in files_m))
-        print(f"--- mu = {mu}")
+        bases[mu] = cr.parameter_set("hookean-vdw", mu).published()
+        # free fit (phi_c, chi, alpha_inert; alpha_int, alpha_coh2): what the data say alone
+        by_mu[mu] = cal.calibrate(sub, bases[mu], on_missing="skip",
+                                  steps=("inertial", "critical"), dataset="?")
+        by_mu[mu].dataset = contributing_files(by_mu[mu], df)
+        print(f"--- mu = {mu} (free)")
         print(by_mu[mu].summary())
         by_mu[mu].save(FITS / f"hookean-vdw-mu{mu:g}-N500.json")
+        comps[mu] = completion(sub, bases[mu], None)
+    rows: list[dict[str, str]] = []
+    for mu, comp in comps.items():
+        print(f"--- Table I completion, mu = {mu:g}")
+        print(comp.summary())
+        comp.save(completion_path(mu))
+        r = completion_rows(comp, bases[mu])
+        cal.write_parameter_rows(r, rows_path(mu))
+        rows += r
+    print(f"wrote {FITS}/*.json and {FITS}/hookean-vdw-mu*-rows.csv")
+    if args.update_parameter_sets:
+        update_parameter_sets(rows)
+        print(f"updated {PARAMETER_FILE}; regenerate docs/parameters.md with "
+              "`cohesive-rheology params --markdown > docs/parameters.md`")
+    comp = comps[0.1]
     costs, tot = cost_table(df)
     paper_ps, paper_desc = paper_campaign_particle_steps()
     rate = tot["ps"] / tot["cpu"] if tot["cpu"] else math.nan
@@ -277,48 +413,72 @@ def main() -> int:
           "Rows excluded by `good_points`: "
           + "; ".join(f"N = {n}: {free[n].excluded or 'none'}" for n in sizes) + ".", "",
           "## Summary", "",
-          *summary_lines(free, sizes, comp, n_c), "",
+          *summary_lines(free, sizes, comp, n_c),
+          *[f"- Table I completed (mu = {mu:g}, other constants held): alpha_inert = "
+            f"{_ve(c, 'inertial', 'alpha_inert')}, alpha_coh2 = {_ve(c, 'critical', 'alpha_coh2')}."
+            for mu, c in comps.items() if mu != 0.1], "",
           "## Ours against Table I (mu = 0.1)", "",
           "Free fits (every constant of the steps fitted) for each system size, against "
           "Table I.  Differences in units of the combined standard error "
           "sqrt(e_ours^2 + e_TableI^2); Table I prints uncertainties only for phi_c, chi, eps "
           "and phi_a.", "",
           cal.comparison_table_multi({f"N = {n}": free[n] for n in sizes}, base), "",
-          "### Table I completed", "",
-          f"The two constants the transcription lost, fitted on the N = {n_c} runs with every "
-          f"other Table I constant held ({', '.join(TABLE_I_HELD)} at their Table I values), "
-          "so that they are consistent with the rest of the set; these are the rows in "
-          f"`{ROWS.relative_to(ROOT)}`:", "",
-          cal.comparison_table_markdown(comp, base), ""]
+          "### Table I completed (mu = 0.1, 0.3, 0.5)", "",
+          "The two constants the transcription lost, fitted with every other Table I constant "
+          f"held ({', '.join(TABLE_I_HELD)} at their Table I values of that mu), so that they "
+          "are consistent with the rest of the set.  These are the rows of "
+          "`cohesive_rheology/data/parameter_sets.csv` (copies in "
+          "`data/fits/hookean-vdw-mu<mu>-rows.csv`); with them every Hookean + vdW closure "
+          "works at mu = 0.1, 0.3 and 0.5.", "",
+          completion_table(comps), "",
+          completion_n_check(comps[0.1], check500, n_c), ""]
     if by_mu:
-        md += ["### phi_c(mu)", "",
-               "Inertial step (Eq. 9) at the other friction coefficients, N = 500:", "",
+        md += ["### phi_c(mu) and the free fits at mu = 0.3, 0.5", "",
+               "Free fits at the other friction coefficients (nothing held but the constants of "
+               "the other terms): inertial step (Eq. 9) on the N = 500 runs of "
+               "`inertial-mu0.3-0.5`, critical step (Eqs. 8 + 12) on the N = 2000 runs at "
+               "Table I's phi_c of `critical-mu0.3-0.5-N2000` (the selection |phi - phi_c| <= "
+               "0.005 uses the fitted phi_c; the blend of Eq. (10) absorbs the offset).  mu = 0.1:"
+               f" the free N = {sizes[0]} fit.", "",
                "| mu | phi_c ours | phi_c Table I | chi ours | chi Table I | alpha_inert ours | "
-               "points |", "|---|---|---|---|---|---|---|"]
+               "points | alpha_int ours | alpha_int Table I | alpha_coh2 ours | points |",
+               "|---|---|---|---|---|---|---|---|---|---|---|"]
         allm = {0.1: free[sizes[0]], **by_mu}
         for mu, f in allm.items():
             t = cr.parameter_set("hookean-vdw", mu)
             if "inertial" not in f.steps:
-                md.append(f"| {mu:g} | skipped: {f.skipped.get('inertial', '')[:80]} | | | | | |")
+                md.append(f"| {mu:g} | skipped: {f.skipped.get('inertial', '')[:80]} |" + " |" * 9)
                 continue
             st = f.steps["inertial"]
             v = {k: cal._fmt(st.values[k], st.stderr[k]) for k in st.varied}
+            crit = f.steps.get("critical")
+            if crit is not None:
+                c = {k: cal._fmt(crit.values[k], crit.stderr[k]) for k in crit.varied}
+                ai = f"{c['alpha_int'][0]} ± {c['alpha_int'][1]}" if "alpha_int" in c else "-"
+                ac = f"{c['alpha_coh2'][0]} ± {c['alpha_coh2'][1]}" if "alpha_coh2" in c else "-"
+                cn = str(crit.n_points)
+            else:
+                ai = ac = "not fitted"
+                cn = "0"
             md.append(f"| {mu:g} | {v['phi_c'][0]} ± {v['phi_c'][1]} | {t.phi_c:g} ± "
                       f"{t.uncertainties.get('phi_c', 0):g} | {v['chi'][0]} ± {v['chi'][1]} | "
                       f"{t.chi:g} ± {t.uncertainties.get('chi', 0):g} | {v['alpha_inert'][0]} ± "
-                      f"{v['alpha_inert'][1]} | {st.n_points} |")
+                      f"{v['alpha_inert'][1]} | {st.n_points} | {ai} | {t.alpha_int:g} | {ac} | "
+                      f"{cn} |")
         md.append("")
     for n in sizes:
         if free[n].skipped:
             md += [f"Steps the N = {n} data could not constrain (base values kept):", ""]
             md += [f"- **{k}**: {why}" for k, why in free[n].skipped.items()]
             md.append("")
-    if comp.skipped:
-        md += ["Completion steps skipped:", ""] + [f"- **{k}**: {why}" for k, why in
-                                                   comp.skipped.items()] + [""]
+    for mu, c in comps.items():
+        if c.skipped:
+            md += [f"Completion steps skipped at mu = {mu:g}:", ""] + [
+                f"- **{k}**: {why}" for k, why in c.skipped.items()] + [""]
     md += ["## Step details", ""]
     for s, st in [(f"N={n} {k}", v) for n in sizes for k, v in free[n].steps.items()] + \
-            [(f"completion {k}", v) for k, v in comp.steps.items()]:
+            [(f"mu={mu:g} free {k}", v) for mu, f in by_mu.items() for k, v in f.steps.items()] + \
+            [(f"completion mu={mu:g} {k}", v) for mu, c in comps.items() for k, v in c.steps.items()]:
         md.append(f"- **{s}, {st.label}**: {st.n_points} points; selection: {st.selection}; "
                   f"reduced chi-square {st.redchi:.3g}.")
         cor = [f"{a}/{b} {v:+.2f}" for a, d in st.correl.items() for b, v in d.items() if a < b]
@@ -327,12 +487,14 @@ def main() -> int:
         if st.checks:
             md.append(f"  Checks: {json.dumps(st.checks)}.")
     md += ["", "## Data-file rows for the lead", "",
-           "`data/fits/hookean-vdw-mu0.1-rows.csv` holds the rows (source \"fitted: "
-           "data/dem/<files>, <step>\") that complete the Hookean + vdW set in "
-           "`cohesive_rheology/data/parameter_sets.csv`; until they are merged, "
+           "`data/fits/hookean-vdw-mu<mu>-rows.csv` (mu = 0.1, 0.3, 0.5) hold the rows (source "
+           "\"fitted: data/dem/<files>, <step>\") that complete the Hookean + vdW sets; "
+           "`python validation/calibrate_campaign.py --update-parameter-sets` writes them into "
+           "`cohesive_rheology/data/parameter_sets.csv` (then regenerate `docs/parameters.md` "
+           "with `cohesive-rheology params --markdown > docs/parameters.md`).  "
            "`cohesive_rheology.calibration.fitted_parameter_set(\"data/fits/"
-           "hookean-vdw-mu0.1-tableI-completion.json\")` gives the complete set (Table I plus "
-           "the two fitted constants).", "",
+           "hookean-vdw-mu<mu>-tableI-completion.json\")` gives the same complete set from the "
+           "fit file.", "",
            "## Figures", "",
            "`python validation/fig_all.py` (or each `validation/fig*.py`) redraws Figs. 1, 3, 6, "
            "7, 9, 10, 11 and 12 of the paper into `docs/figures/` with our DEM points and the "

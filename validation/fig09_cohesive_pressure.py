@@ -1,6 +1,7 @@
 """Fig. 9 redrawn: p / Bo* against phi in the cohesive regime (mu = 0.1), with the line
 alpha_coh1 |phi - phi_a| / |phi_c - phi| of Eq. (11) (fitted solid, Table I dashed).
-Points: cohesive runs with a cohesive (Eq. 11) share >= 0.8 under the fitted set.
+Points: cohesive runs with a cohesive (Eq. 11) share >= 0.8 under the fitted set; filled N = 500,
+open N = 2000.
 Run: python validation/fig09_cohesive_pressure.py
 """
 import numpy as np
@@ -13,6 +14,7 @@ from cohesive_rheology import calibration as cal
 
 def main():
     df = fc.dataset()
+    other = fc.dataset_other()
     fitted, table, note = fc.parameter_sets()
     fig, ax = plt.subplots(figsize=(6.5, 5))
     n = 0
@@ -29,6 +31,19 @@ def main():
                 t = s[np.isclose(s["bond"].astype(float), bo)]
                 fc.errorbar(ax, t["phi"], t["pressure"] / bo, t["pressure_err"] / bo,
                             color=col[bo], label=f"Bo*={bo:g}, gamma_hat={', '.join(f'{g:g}' for g in sorted(set(t['gamma_hat'])))}")
+        co = other[(other["bond"].astype(float) > 0) & (other["phi"].astype(float) < ref.phi_c)] \
+            if len(other) else other
+        if len(co):
+            sh = cal.regime_shares(co["phi"].to_numpy(float), co["gamma_hat"].to_numpy(float),
+                                   co["bond"].to_numpy(float), ref)["cohesive_1"]
+            s = co[sh >= 0.8]
+            n += len(s)
+            for bo in sorted(set(s["bond"].astype(float))):
+                t = s[np.isclose(s["bond"].astype(float), bo)]
+                fc.errorbar(ax, t["phi"], t["pressure"] / bo, t["pressure_err"] / bo,
+                            color="C3", fmt="s", mfc="none",
+                            label=f"N={fc.N_OTHER}: Bo*={bo:g}, gamma_hat="
+                                  f"{', '.join(f'{g:g}' for g in sorted(set(t['gamma_hat'])))}")
     phi = np.linspace(0.46, 0.612, 200)
     for ps, ls, lab in ((fitted, "-", "fitted"), (table, "--", "Table I")):
         if ps is not None:
@@ -39,7 +54,7 @@ def main():
     ax.set_xlabel("phi")
     ax.set_ylabel("(p d/k) / Bo*")
     ax.legend(fontsize=6)
-    fc.title(ax, "Fig. 9: cohesive regime, mu = 0.1", n)
+    fc.title(ax, "Fig. 9: cohesive regime, mu = 0.1; filled N = 500, open N = 2000", n)
     fc.save(fig, "fig09_cohesive_pressure.png")
 
 
