@@ -253,6 +253,45 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
             "runs and spend the CPU on the N = 2000 runs at phi_c instead.")
 
 
+def plateau_check(df: pd.DataFrame) -> str:
+    """Rate independence on the cohesive plateau: p at two rates below alpha_4 sqrt(Bo*)."""
+    good = cal.good_points(df)
+    co = good[(good["bond"].astype(float) > 0)
+              & (good["gamma_hat"].astype(float) <= 0.1 * np.sqrt(good["bond"].astype(float)))]
+    out = []
+    near: dict[int, list[float]] = {}
+    for (mu, phi, bo, n), g in co.groupby(["mu", "phi", "bond", "n_particles"]):
+        if g["gamma_hat"].nunique() < 2:
+            continue
+        g = g.sort_values("gamma_hat")
+        lo = g.iloc[0]
+        cells = []
+        for _, hi in g.iloc[1:].iterrows():
+            r = hi["pressure"] / lo["pressure"]
+            e = r * math.hypot(hi["pressure_err"] / hi["pressure"],
+                               lo["pressure_err"] / lo["pressure"])
+            if hi["gamma_hat"] <= 0.35 * 0.1 * math.sqrt(bo):
+                near.setdefault(int(n), []).append(r)
+            cells.append(f"{hi['gamma_hat']:g} ({hi['gamma_hat'] / (0.1 * math.sqrt(bo)):.2g}): "
+                         f"{r:.3f} ± {e:.3f}")
+        out.append(f"| {mu:g} | {phi:g} | {bo:g} | {int(n)} | {lo['gamma_hat']:g} | "
+                   f"{'; '.join(cells)} |")
+    if not out:
+        return ""
+    return "\n".join(["Rate independence of the cohesive points: p at each higher rate over p at "
+                      "the lowest, all below alpha_4 sqrt(Bo*) (Table I's alpha_4 = 0.1; in "
+                      "brackets the rate in units of it).  Up to 0.35 alpha_4 sqrt(Bo*) the "
+                      "ratios range over "
+                      + ", ".join(f"{min(v):.2f}-{max(v):.2f} at N = {k}" for k, v in
+                                  sorted(near.items()))
+                      + "; closer to the transition p rises by 10-30 %.  The fits go through the "
+                      "blend of Eq. (10), so this intermediate share is modelled, not ignored:",
+                      "",
+                      "| mu | phi | Bo* | N | lowest gamma_hat | gamma_hat (/ alpha_4 sqrt(Bo*)):"
+                      " p / p(lowest) |", "|---|---|---|---|---|---|",
+                      *out])
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--figures", action="store_true", help="also redraw docs/figures/fig*.png")
@@ -408,7 +447,16 @@ def main() -> int:
           "plus averaging window) is four times cheaper; the price is a finite-size shift of "
           "phi_c and larger fluctuations, which is why our phi_c is fitted, not taken from "
           "Table I.", "",
-          "Failed runs (recorded, excluded from every fit):", "",
+          plateau_check(df), "",
+          "Failed runs (recorded, excluded from every fit).  The Appendix A check "
+          "(`cohesive_rheology.dem.result.homogeneity`) fails a run whose time-averaged velocity "
+          "profile deviates from the linear one by more than 0.08 (rms, in units of gdot H) or "
+          "whose phi profile varies by more than 8 %.  Besides the banded state of "
+          "`validation/dem_homogeneity.py` (kept in `banded-mu0.1` as the real-run test of the "
+          "failure path: its seed 3 bands, seed 4 does not), two Bo* = 1e-2 runs at phi_c(mu) "
+          "sheared in a band; both sit just above the 0.08 bound (the homogeneous runs of that "
+          "sweep reach 0.03-0.065), which says that strongly cohesive states at phi_c are close "
+          "to the shear-banding instability:", "",
           failures_table(df), "",
           "Rows excluded by `good_points`: "
           + "; ".join(f"N = {n}: {free[n].excluded or 'none'}" for n in sizes) + ".", "",
