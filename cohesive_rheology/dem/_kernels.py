@@ -415,11 +415,10 @@ def _pair_forces(
             dx, dy, dz = min_image(xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset)
             r2 = dx * dx + dy * dy + dz * dz
             if r2 >= rc2:
-                if update_hist:
-                    if hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0:
-                        hist[k, 0] = 0.0
-                        hist[k, 1] = 0.0
-                        hist[k, 2] = 0.0
+                if update_hist:  # not touching: no spring (a plain store is cheaper than a test)
+                    hist[k, 0] = 0.0
+                    hist[k, 1] = 0.0
+                    hist[k, 2] = 0.0
                 continue
             r = math.sqrt(r2)
             rinv = 1.0 / r
@@ -494,10 +493,9 @@ def _pair_forces(
                 torque[j, 2] += tqz
             else:
                 if update_hist:
-                    if hist[k, 0] != 0.0 or hist[k, 1] != 0.0 or hist[k, 2] != 0.0:
-                        hist[k, 0] = 0.0
-                        hist[k, 1] = 0.0
-                        hist[k, 2] = 0.0
+                    hist[k, 0] = 0.0
+                    hist[k, 1] = 0.0
+                    hist[k, 2] = 0.0
             if coh == COH_VDW:
                 s = r - d
                 if s < s_max:
