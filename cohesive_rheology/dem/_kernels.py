@@ -195,6 +195,17 @@ def _check_csr(start, n, cap):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _wrap_cell(c, ncell):
+    """``c % ncell`` for a cell index at most a few periods out of range (no integer
+    division: the cell loop of the list build calls this for every cell it visits)."""
+    while c < 0:
+        c += ncell
+    while c >= ncell:
+        c -= ncell
+    return c
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def build_neighbor_list(
     pos, L, offset, r_list, ncell, head, nxt, stamp,
     old_start, old_j, old_hist, new_start, new_j, new_hist,
@@ -241,6 +252,8 @@ def build_neighbor_list(
         head[c] = i
     rl2 = r_list * r_list
     cap = min(new_j.shape[0], new_hist.shape[0])
+    # squared distance of each listed pair, the key of the row sort below (computed once)
+    key = np.empty(cap)
     m = 0
     for i in range(n):
         new_start[i] = m
@@ -259,39 +272,42 @@ def build_neighbor_list(
                 sh = offset
             elif czr >= ncell:
                 sh = -offset
-            cz = czr % ncell
+            cz = _wrap_cell(czr, ncell)
             xlo = int(math.floor((xi + sh - r_list) / cs))
             xhi = int(math.floor((xi + sh + r_list) / cs))
             for cyr in range(ylo, yhi + 1):
-                cy = cyr % ncell
+                cy = _wrap_cell(cyr, ncell)
                 for cxr in range(xlo, xhi + 1):
-                    cx = cxr % ncell
+                    cx = _wrap_cell(cxr, ncell)
                     c = (cz * ncell + cy) * ncell + cx
                     if stamp[c] == i:
                         continue
                     stamp[c] = i
                     j = head[c]
-                    while j >= 0:
-                        if j > i:
-                            dx, dy, dz = min_image(
-                                xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset
-                            )
-                            if dx * dx + dy * dy + dz * dz < rl2:
-                                if m < cap:
-                                    new_j[m] = j
-                                    h0 = 0.0
-                                    h1 = 0.0
-                                    h2 = 0.0
-                                    for k in range(os_start, os_end):
-                                        if old_j[k] == j:
-                                            h0 = old_hist[k, 0]
-                                            h1 = old_hist[k, 1]
-                                            h2 = old_hist[k, 2]
-                                            break
-                                    new_hist[m, 0] = h0
-                                    new_hist[m, 1] = h1
-                                    new_hist[m, 2] = h2
-                                m += 1
+                    # a cell's chain lists its particles in decreasing index order, so the
+                    # partners j > i come first and the walk stops at the first j <= i
+                    while j > i:
+                        dx, dy, dz = min_image(
+                            xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset
+                        )
+                        r2 = dx * dx + dy * dy + dz * dz
+                        if r2 < rl2:
+                            if m < cap:
+                                new_j[m] = j
+                                key[m] = r2
+                                h0 = 0.0
+                                h1 = 0.0
+                                h2 = 0.0
+                                for k in range(os_start, os_end):
+                                    if old_j[k] == j:
+                                        h0 = old_hist[k, 0]
+                                        h1 = old_hist[k, 1]
+                                        h2 = old_hist[k, 2]
+                                        break
+                                new_hist[m, 0] = h0
+                                new_hist[m, 1] = h1
+                                new_hist[m, 2] = h2
+                            m += 1
                         j = nxt[j]
         # order the row by distance: touching pairs first, so that the contact branch of the
         # force loop is taken in runs (fewer mispredictions)
@@ -302,20 +318,19 @@ def build_neighbor_list(
                 ha0 = new_hist[a, 0]
                 ha1 = new_hist[a, 1]
                 ha2 = new_hist[a, 2]
-                ex, ey, ez = min_image(xi - pos[ja, 0], yi - pos[ja, 1], zi - pos[ja, 2], L, offset)
-                ka = ex * ex + ey * ey + ez * ez
+                ka = key[a]
                 b = a - 1
                 while b >= r0:
-                    jb = new_j[b]
-                    ex, ey, ez = min_image(xi - pos[jb, 0], yi - pos[jb, 1], zi - pos[jb, 2], L, offset)
-                    if ex * ex + ey * ey + ez * ez <= ka:
+                    if key[b] <= ka:
                         break
-                    new_j[b + 1] = jb
+                    new_j[b + 1] = new_j[b]
+                    key[b + 1] = key[b]
                     new_hist[b + 1, 0] = new_hist[b, 0]
                     new_hist[b + 1, 1] = new_hist[b, 1]
                     new_hist[b + 1, 2] = new_hist[b, 2]
                     b -= 1
                 new_j[b + 1] = ja
+                key[b + 1] = ka
                 new_hist[b + 1, 0] = ha0
                 new_hist[b + 1, 1] = ha1
                 new_hist[b + 1, 2] = ha2
