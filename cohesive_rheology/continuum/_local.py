@@ -56,6 +56,7 @@ class LocalState(NamedTuple):
     tau: np.ndarray        #: regularised shear stress tau_r (odd in gamma_hat)
     dtau: np.ndarray       #: d tau_r / d gamma_hat at fixed p (analytic, closures' derivatives)
     eta: np.ndarray        #: stress ratio at gamma_e
+    dphi: np.ndarray | None = None   #: d phi / d gamma_hat at fixed p (None where not computed)
 
 
 def local_state(p: np.ndarray, gamma: np.ndarray, bond: float, params: ParameterSet,
@@ -97,6 +98,7 @@ def local_state(p: np.ndarray, gamma: np.ndarray, bond: float, params: Parameter
     with np.errstate(divide="ignore", invalid="ignore"):
         dphi_dg = -np.asarray(pd.dp_dgamma) / np.asarray(pd.dp_dphi)
         dT = p * (np.asarray(sd.deta_dgamma) + np.asarray(sd.deta_dphi) * dphi_dg)
+    dphi_dg = np.where(np.isfinite(dphi_dg), dphi_dg, 0.0)
     bad = ~np.isfinite(dT)
     if np.any(bad):
         # dp/dphi vanishes at phi = phi_c (eps > 1 above, harmonic blend below), where phi(p, g)
@@ -109,10 +111,10 @@ def local_state(p: np.ndarray, gamma: np.ndarray, bond: float, params: Parameter
     T = eta * p
     if gamma_reg is None:
         s = np.sign(g)
-        return LocalState(phi, s * T, dT, eta)
+        return LocalState(phi, s * T, dT, eta, s * dphi_dg)
     tau = T * g / ge
     dtau = dT * (g / ge) ** 2 + T * gamma_reg ** 2 / ge ** 3
-    return LocalState(phi, tau, dtau, eta)
+    return LocalState(phi, tau, dtau, eta, dphi_dg * g / ge)
 
 
 def _tau_plain(p, g, bond, params):
@@ -170,14 +172,17 @@ class TabulatedLaw:
         T = self._T(x)
         dT = self._T(x, 1) / gi
         phi = self._phi(x)
+        dphi = self._phi(x, 1) / gi
         over = ge > self.g_cap
         if np.any(over):
             T = np.where(over, self._T_cap + self._dT_cap * (ge - self.g_cap), T)
             dT = np.where(over, self._dT_cap, dT)
             phi = np.where(over, self._phi_cap, phi)
+            dphi = np.where(over, 0.0, dphi)
         if np.any(ge < self.g_lo):
             raise ValueError(f"rate below the table (gamma_e < {self.g_lo:g})")
         eta = T / self.p
         if gr is None:
-            return LocalState(phi, np.sign(g) * T, dT, eta)
-        return LocalState(phi, T * g / ge, dT * (g / ge) ** 2 + T * gr * gr / ge ** 3, eta)
+            return LocalState(phi, np.sign(g) * T, dT, eta, np.sign(g) * dphi)
+        return LocalState(phi, T * g / ge, dT * (g / ge) ** 2 + T * gr * gr / ge ** 3, eta,
+                          dphi * g / ge)

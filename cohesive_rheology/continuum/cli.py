@@ -1,4 +1,5 @@
-"""``cohesive-rheology chute`` subcommand; the lead's cli.py calls :func:`add_cli`."""
+"""``cohesive-rheology chute`` and ``plane-shear`` subcommands; the lead's cli.py calls
+:func:`add_cli`."""
 
 from __future__ import annotations
 
@@ -6,7 +7,8 @@ import argparse
 
 
 def add_cli(subparsers) -> None:
-    """Register ``chute`` on an argparse subparsers object (sets ``func``)."""
+    """Register ``chute`` and ``plane-shear`` on an argparse subparsers object (sets ``func``)."""
+    _add_plane_shear(subparsers)
     p = subparsers.add_parser("chute", help="steady chute profile (FiPy continuum solver)")
     p.add_argument("--set", default="hertz-vdw")
     p.add_argument("--mu", type=float, default=0.1)
@@ -36,6 +38,74 @@ def _chute(args: argparse.Namespace) -> int:
         return 3
     print(f"surface velocity {r.surface_velocity:.6g} m/s, plug depth {r.plug_depth():.4g} m, "
           f"{r.info['n_cells']} cells, {r.info['wall_time_s']:.2f} s")
+    if args.csv:
+        r.to_frame().to_csv(args.csv, index=False)
+    return 0
+
+
+def _add_plane_shear(subparsers) -> None:
+    p = subparsers.add_parser(
+        "plane-shear",
+        help="plane shear between walls from a perturbed homogeneous state to steady state "
+             "(FiPy, shear banding)")
+    p.add_argument("--set", default="hertz-vdw")
+    p.add_argument("--mu", type=float, default=0.1)
+    p.add_argument("--alpha4", type=float, default=None,
+                   help="override alpha_4 (e.g. 0.1, the Table I value, for the banding demo)")
+    p.add_argument("--gap", type=float, required=True, help="layer thickness H [m]")
+    p.add_argument("--wall-speed", type=float, required=True, help="upper wall speed U [m/s]")
+    p.add_argument("--diameter", type=float, required=True, help="[m]")
+    p.add_argument("--density", type=float, required=True, help="[kg/m^3]")
+    p.add_argument("--stiffness", type=float, required=True, help="[Pa] Hertz, [N/m] Hookean")
+    p.add_argument("--bond", type=float, default=0.0, help="Bo*")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--normal-stress", type=float, help="imposed normal load [Pa]")
+    g.add_argument("--phi-mean", type=float, help="fixed mean volume fraction")
+    p.add_argument("--xi", type=float, default=2.0,
+                   help="gradient length xi/d (0: purely local model); default 2")
+    p.add_argument("--cells", type=int, default=100)
+    p.add_argument("--regularization", type=float, default=1e-3,
+                   help="gamma_r/(U/H); 0 switches the regularisation off")
+    p.add_argument("--csv", default=None, help="write the profile here")
+    p.add_argument("--progress", action="store_true")
+    p.set_defaults(func=_plane_shear)
+
+
+def _plane_shear(args: argparse.Namespace) -> int:
+    import dataclasses
+
+    from ..parameters import parameter_set
+    from ._common import ConvergenceError
+    from .plane_shear import solve_plane_shear
+
+    ps = parameter_set(args.set, mu=args.mu)
+    if args.alpha4 is not None:
+        ps = dataclasses.replace(ps, alpha_4=args.alpha4,
+                                 name=f"{ps.name} (alpha_4={args.alpha4:g}, modified)")
+    try:
+        r = solve_plane_shear(ps, gap=args.gap, wall_speed=args.wall_speed,
+                              diameter=args.diameter, density=args.density,
+                              stiffness=args.stiffness, bond=args.bond,
+                              normal_stress=args.normal_stress, phi_mean=args.phi_mean,
+                              xi_d=args.xi, n_cells=args.cells,
+                              regularization=args.regularization or None,
+                              progress=args.progress)
+    except ConvergenceError as e:
+        print(f"not converged: {e}")
+        return 4
+    b = r.bands
+    print(f"steady ({r.info['steady_reason']}) after strain {r.info['strain']:.4g}, "
+          f"{r.info['steps']} steps, {r.info['wall_time_s']:.1f} s; selected stress "
+          f"{r.selected_stress:.6g} Pa (S/p = {r.selected_stress / r.pressure[0]:.5f}), "
+          f"pressure {r.pressure[0]:.6g} Pa, mean phi {float(r.phi.mean()):.4f}")
+    if b["banded"]:
+        rate = r.scales.rate
+        print(f"bands: flowing width {b['width_high']:.3f} d at {b['gamma_high'] * rate:.4g} 1/s, "
+              f"static width {b['width_low']:.3f} d at {b['gamma_low'] * rate:.4g} 1/s, "
+              f"interface (10-90 %) {b['interface_width']:.3f} d, "
+              f"{b['n_interfaces']} interface(s)")
+    else:
+        print("homogeneous (no bands)")
     if args.csv:
         r.to_frame().to_csv(args.csv, index=False)
     return 0

@@ -17,8 +17,8 @@ higher-order condition is d gamma/dz = 0 at both walls.
 
 The normal momentum balance makes p uniform. Two closures of the normal direction are offered:
 
-* ``normal_stress`` (imposed load): p is given; phi(z) = volume_fraction(p, gamma(z)) locally
-  (the layer dilates or compacts freely, as under a loaded lid);
+* ``p_hat`` / ``normal_stress`` (imposed load): p is given; phi(z) = volume_fraction(p, gamma(z))
+  locally (the layer dilates or compacts freely, as under a loaded lid);
 * ``phi_mean`` (fixed mean volume fraction, as in the paper's DEM boxes): p(t) is the uniform
   pressure at which the mean of volume_fraction(p, gamma(z)) equals phi_mean.
 
@@ -28,29 +28,59 @@ so bands form where the flow curve at fixed pressure decreases.
 
 Numerics
 --------
-FiPy integrates the z-derivative of the momentum equation for gamma = du/dz, which is the same
-PDE written for the conserved quantity (int gamma dz = U exactly, the wall condition):
+FiPy integrates the z-derivative of the momentum equation for gamma = du/dz (conserved:
+int gamma dz = U exactly, the wall condition; zero total flux at the walls is du/dt = 0 there):
 
 .. math:: \partial_t \gamma = \partial_z\left[\phi^{-1} \partial_z\left(\tau_r(\gamma)
-          - K\xi^2 \partial_z^2\gamma\right)\right]
+          - K\xi^2 \partial_z^2\gamma\right)\right] .
 
-as ``TransientTerm() == DiffusionTerm(M C) - DiffusionTerm((M, K xi^2))`` with the mobility
-M = 1/phi at the faces and C the chord slope (tau_r(gamma_R) - tau_r(gamma_L)) / (gamma_R -
-gamma_L) between neighbouring cells (the analytic tangent where they coincide): at convergence
-of the sweeps the face flux is exactly M (tau_R - tau_L)/dz, the conservative discretisation of
-the nonlinear law. C is negative in the unstable branch; FiPy's ``DiffusionTerm`` takes it as is
-(``ImplicitSourceTerm`` would not). Implicit Euler, sweeps per step with a relative update
-tolerance, adaptive time step (halved on failed sweeps, grown on easy ones); the velocity is the
-running integral of gamma. The run stops at steady state (uniform S, gamma no longer changing);
-no steady state by ``max_strain`` raises :class:`ConvergenceError`.
+Time stepping is implicit Euler with a full **Newton** linearisation of the local law about the
+current iterate gamma^k, tau_r(gamma) ~ tau_r^k + tau_r'^k (gamma - gamma^k). The face flux of
+M d(tau_r' gamma)/dz (M = 1/phi at the face) is written exactly with FiPy terms,
+
+.. math:: \partial_z(M\,\partial_z(\tau'\gamma)) = \partial_z(M\bar\tau'_f\,\partial_z\gamma)
+          + \partial_z\big((M\,\partial_z\tau')_f\,\bar\gamma_f\big),
+
+``DiffusionTerm(M tau'_f) + CentralDifferenceConvectionTerm(M d tau'/dz)`` (arithmetic face
+averages; for central weights 1/2 the sum equals M (tau'_R gamma_R - tau'_L gamma_L)/dz exactly),
+plus the explicit divergence of M d(tau_r^k - tau_r'^k gamma^k)/dz, and the gradient term as
+``-DiffusionTerm((M, K xi^2))``. Negative tau' (the unstable branch) is taken as it is. At
+convergence of the iterations the flux is exactly M (tau_R - tau_L)/dz, the conservative
+discretisation of the nonlinear law; the iterations stop on the discrete residual of the step,
+stop on the size of the update (``newton_tol``) and converge quadratically (checked against a
+finite-difference Jacobian of the discrete residual, which is computed independently of FiPy in
+numpy: ``info['final_residual']``). M (through phi) and, in the fixed-mean-phi mode, p are
+updated between iterations (lagged inside one linear solve). ``LinearLUSolver`` with
+``tolerance=1e-12`` (criterion "RHS") solves each linear system.
+
+Why the approach to the banded steady state is slow, and what the solver does about it: once the
+bands have formed, the remaining evolution is the motion of the interface and the relaxation
+of the flowing band, a diffusion with coefficient tau'(gamma_high)/phi over the band width, i.e.
+a time ~ phi W^2 / (pi^2 tau') ~ 10^3-10^4 strain units, much longer than the growth of the
+instability (~ phi / |tau'| k^2, ~ 10-100 strain units). The time step is therefore adaptive:
+a local error estimate of implicit Euler (difference from the linear predictor, relative to the
+deviation from the homogeneous state, ``time_tol``) resolves the growth of the unstable modes,
+and lets dt grow geometrically (up to x4 per step) while the transient dies out, to
+``dt_max_strain`` (10^12 strain units: the last steps are Newton solves of the steady equations
+started from the time-integrated state). The error is measured relative to the *deviation*
+from the homogeneous state so that a small unstable perturbation is not damped away by an
+over-large implicit step (implicit Euler with lambda dt > 2 damps a growing mode): the time
+integration, not the steady solve, selects the band.
+
+Steady state: relative stress spread and relative change per unit strain below ``steady_tol``,
+and then a **linear stability check** of the final state (largest eigenvalue of the Jacobian of
+the semi-discrete system on zero-mean perturbations, ``info['max_growth_rate']``): a stationary
+state with a growing mode is never returned as steady (ConvergenceError). No steady state by
+``max_strain`` / ``max_steps``, a collapsed time step or unconverged iterations raise
+:class:`ConvergenceError` with ``.state``.
 
 Beyond the model's domain (at fixed p a fast enough shear dilates the layer to phi_a, below which
 Eq. 10 has no monotone branch) transients may briefly overshoot; there the law is continued
-as a Newtonian branch tau(cap) gamma / cap from 0.999 of the edge rate (increasing, stable; the
-tangent at the edge can be negative), counted in
-``info['extension_evaluations']``. ``info['extended_beyond_domain_final']`` says whether the final
-state uses it (it must not for a result to be trusted). A steady Picard iteration on
-a secant viscosity would hide the instability, so none is used.
+as a Newtonian branch tau(cap) gamma / cap from 0.999 of the edge rate (increasing, stable),
+counted in ``info['extension_evaluations']``; ``info['extended_beyond_domain_final']`` says
+whether the final state uses it (it must not for a result to be trusted). Shear reversal
+(gamma < 0) is continued linearly (``info['reversed_final']``). A steady Picard iteration on a
+secant viscosity would hide the instability, so none is used.
 """
 
 from __future__ import annotations
@@ -195,8 +225,15 @@ def equal_area_bands(params: ParameterSet, p_hat: float, bond: float, gamma_reg:
     if i_min >= tau.size - 1 or tau[i_min:].max() <= tau[i_min]:
         raise ValueError("the flow curve does not rise again within the model's domain")
 
+    # the law at this pressure, tabulated (cubic Hermite in ln gamma_e, < 1e-8 relative): the
+    # quadratures below call it ~1e4 times
+    g_lo = gamma_reg if gamma_reg else 1e-3 * g[0]
+    table = TabulatedLaw(p_hat, bond, params, gamma_reg, g_lo, float(g[-1]))
+    two = np.empty(2)
+
     def T(x):
-        return float(tau_at_pressure(p_hat, np.array([x]), bond, params, gamma_reg)[0])
+        two[:] = x
+        return float(table.state(two).tau[0])
 
     gp = minimize_scalar(lambda x: -T(x), bracket=(g[max(i_peak - 1, 0)], g[i_peak],
                                                     g[i_peak + 1])).x if i_peak > 0 else g[0]
@@ -205,7 +242,7 @@ def equal_area_bands(params: ParameterSet, p_hat: float, bond: float, gamma_reg:
     t_top = min(t_peak, float(tau[i_min:].max()))
 
     def roots(S):
-        g1 = brentq(lambda x: T(x) - S, g[0] * 1e-3 if g[0] > 0 else 1e-300, gp, xtol=1e-300,
+        g1 = brentq(lambda x: T(x) - S, g[0] * 1e-3 if gamma_reg else g_lo, gp, xtol=1e-300,
                     rtol=1e-13)
         j = i_min + int(np.argmax(tau[i_min:] >= S))
         g3 = brentq(lambda x: T(x) - S, gm, g[j], xtol=1e-300, rtol=1e-13)
@@ -213,8 +250,8 @@ def equal_area_bands(params: ParameterSet, p_hat: float, bond: float, gamma_reg:
 
     def area(S):
         g1, g3 = roots(S)
-        return quad(lambda x: T(x) - S, g1, g3, points=[gp, gm], limit=200,
-                    epsabs=0.0, epsrel=1e-10)[0]
+        return quad(lambda x: T(x) - S, g1, g3, points=[gp, gm], limit=400,
+                    epsabs=1e-14 * abs(S) * g3, epsrel=1e-10)[0]
 
     lo, hi = t_min * (1 + 1e-9), t_top * (1 - 1e-9)
     if area(lo) * area(hi) > 0:
@@ -226,39 +263,288 @@ def equal_area_bands(params: ParameterSet, p_hat: float, bond: float, gamma_reg:
 
 
 def band_analysis(z: np.ndarray, gamma: np.ndarray, dz: float) -> dict:
-    """Bands of a shear-rate profile: the high-rate band is where gamma exceeds the midpoint of
-    its range. Returns widths (scaled lengths), median rates per band, interface 10-90 % width
-    and the number of interfaces."""
+    """Bands of a shear-rate profile (scaled units).
+
+    The plateau rates are the extremes ``gamma_low = min``, ``gamma_high = max``; with
+    x = (gamma - gamma_low)/(gamma_high - gamma_low), the flowing-band width is the lever-rule
+    width ``width_high = int x dz`` (smooth in the profile, so it converges under refinement
+    instead of jumping by whole cells), ``width_low = H - width_high``; the interface width is
+    the 10-90 % distance (linear interpolation of the crossings, averaged over the interfaces);
+    ``n_interfaces`` counts crossings of x = 1/2. Medians of gamma in each band are given too.
+    """
     g = np.asarray(gamma, dtype=float)
+    z = np.asarray(z, dtype=float)
+    H = float(z.size * dz)
     lo, hi = float(np.min(g)), float(np.max(g))
     if hi - lo <= 1e-6 * max(abs(hi), 1e-300):
-        return dict(banded=False, width_high=float(z.size * dz), width_low=0.0,
-                    gamma_high=float(np.median(g)), gamma_low=float(np.median(g)),
-                    interface_width=0.0, n_interfaces=0)
+        return dict(banded=False, width_high=H, width_low=0.0, gamma_high=float(np.median(g)),
+                    gamma_low=float(np.median(g)), gamma_high_median=float(np.median(g)),
+                    gamma_low_median=float(np.median(g)), interface_width=0.0,
+                    n_interfaces=0, high_at_top=None)
     x = (g - lo) / (hi - lo)
     high = x > 0.5
     n_int = int(np.count_nonzero(np.diff(high.astype(int))))
-    # 10-90 % width: cells with 0.1 < x < 0.9, times dz (sum over interfaces / count)
-    mid = np.count_nonzero((x > 0.1) & (x < 0.9))
-    return dict(banded=True, width_high=float(np.count_nonzero(high) * dz),
-                width_low=float(np.count_nonzero(~high) * dz),
-                gamma_high=float(np.median(g[high])), gamma_low=float(np.median(g[~high])),
-                interface_width=float(mid * dz / max(n_int, 1)), n_interfaces=n_int)
+
+    def crossings(level):
+        s = np.nonzero(np.diff((x > level).astype(int)))[0]
+        return np.array([z[k] + (level - x[k]) / (x[k + 1] - x[k]) * dz for k in s])
+
+    c1, c9 = crossings(0.1), crossings(0.9)
+    if n_int >= 1 and c1.size == c9.size == n_int:
+        iw = float(np.mean(np.abs(c9 - c1)))
+    else:
+        iw = float("nan")
+    w_high = float(np.sum(x) * dz)
+    return dict(banded=True, width_high=w_high, width_low=H - w_high, gamma_high=hi,
+                gamma_low=lo, gamma_high_median=float(np.median(g[high])),
+                gamma_low_median=float(np.median(g[~high])), interface_width=iw,
+                n_interfaces=n_int, high_at_top=bool(x[-1] > x[0]))
+
+
+# ---------------------------------------------------------------------------------------------
+# discrete operator (numpy): residual, stability, explicit step
+# ---------------------------------------------------------------------------------------------
+
+def _mobility(phi: np.ndarray) -> np.ndarray:
+    """1/phi at the interior faces (arithmetic face average of phi)."""
+    return 1.0 / (0.5 * (phi[1:] + phi[:-1]))
+
+
+def _laplacian(g: np.ndarray, dx: float) -> np.ndarray:
+    """Cell Laplacian with d gamma/dz = 0 at the walls (as FiPy's zero-flux inner condition)."""
+    lap = np.empty_like(g)
+    lap[1:-1] = (g[2:] - 2 * g[1:-1] + g[:-2]) / dx ** 2
+    lap[0] = (g[1] - g[0]) / dx ** 2
+    lap[-1] = (g[-2] - g[-1]) / dx ** 2
+    return lap
+
+
+def _rate(S: np.ndarray, mf: np.ndarray, dx: float) -> np.ndarray:
+    """d gamma/dt = d/dz [M dS/dz] with zero flux at the walls (finite volumes)."""
+    flux = np.zeros(S.size + 1)
+    flux[1:-1] = mf * np.diff(S) / dx
+    return np.diff(flux) / dx
+
+
+def linear_growth_rate(dtau: np.ndarray, phi: np.ndarray, dx: float, kxi2: float) -> float:
+    r"""Largest growth rate of zero-mean perturbations of the semi-discrete system.
+
+    The Jacobian is J = -G^T M G B with G the face difference operator, M = diag(1/phi_f) and
+    B = diag(tau') - K xi^2 Lap; since A = G^T M G is symmetric positive semi-definite (null
+    space: the constant, i.e. the conserved mean), J has the real spectrum of
+    -A^{1/2} B A^{1/2} on range(A). Returns max(eig) [1/time, scaled]; > 0 means unstable.
+    Dense: O(n^3), used for n <= 2000.
+    """
+    n = dtau.size
+    G = (np.eye(n, k=1)[:-1] - np.eye(n)[:-1]) / dx
+    A = G.T @ (_mobility(phi)[:, None] * G)
+    L = np.zeros((n, n))
+    for i in range(n):
+        e = np.zeros(n)
+        e[i] = 1.0
+        L[:, i] = _laplacian(e, dx)
+    B = np.diag(dtau) - kxi2 * L
+    B = 0.5 * (B + B.T)
+    lam, V = np.linalg.eigh(A)
+    keep = lam > 1e-12 * lam.max()
+    Vh = V[:, keep] * np.sqrt(lam[keep])
+    C = Vh.T @ B @ Vh
+    return float(-np.linalg.eigvalsh(0.5 * (C + C.T)).min())
+
+
+def explicit_stable_dt(dtau: np.ndarray, phi: np.ndarray, dx: float, kxi2: float) -> float:
+    """Forward-Euler limit (von Neumann, grid-scale mode k = 2/dz) of the same discretisation:
+    dt < 2 / max(M (4/dz^2) (tau'+ + 4 K xi^2 / dz^2))."""
+    lam = (1.0 / np.min(phi)) * (4.0 / dx ** 2) * (max(float(np.max(dtau)), 0.0)
+                                                  + 4.0 * kxi2 / dx ** 2)
+    return 2.0 / lam
 
 
 # ---------------------------------------------------------------------------------------------
 # solver (scaled)
 # ---------------------------------------------------------------------------------------------
 
+class _Law:
+    """The local law at the current pressure, with the domain-edge and reversal continuations.
+
+    Imposed load: tabulated once (:class:`._local.TabulatedLaw`). Fixed mean phi: closures
+    called directly, p from the mass constraint for each profile."""
+
+    def __init__(self, params, bond, gm, g_reg, n, p_hat, phi_mean, tabulate):
+        self.params, self.bond, self.gm, self.g_reg, self.n = params, bond, gm, g_reg, n
+        self.p_hat, self.phi_mean = p_hat, phi_mean
+        self.n_capped = 0
+        self.n_reversed = 0
+        self._cap = {}
+        self.table = None
+        self.P = p_hat
+        if p_hat is not None and tabulate:
+            g_lo = g_reg if g_reg is not None else 1e-8 * gm
+            self.table = TabulatedLaw(p_hat, bond, params, g_reg, g_lo,
+                                      min(self.rate_cap(p_hat), 1e3 * gm))
+
+    def pressure_for(self, gv):
+        from scipy.optimize import brentq
+
+        if self.p_hat is not None:
+            return float(self.p_hat)
+        params, bond, phi_mean, gm = self.params, self.bond, self.phi_mean, self.gm
+        ge = np.abs(gv) if self.g_reg is None else np.hypot(gv, self.g_reg)
+
+        def f(lp):
+            return float(np.mean(_call(closures.volume_fraction, math.exp(lp), ge, bond,
+                                       params, check=False))) - phi_mean
+        p0 = self.P if self.P is not None else float(
+            _call(closures.pressure, phi_mean, gm, bond, params, check=False))
+        lo, hi = math.log(p0) - 0.05, math.log(p0) + 0.05
+        for _ in range(60):
+            try:
+                if f(lo) < 0:
+                    break
+            except ValueError:
+                pass
+            lo -= 0.5
+        for _ in range(60):
+            try:
+                if f(hi) > 0:
+                    break
+            except ValueError:
+                pass
+            hi += 0.5
+        return math.exp(brentq(f, lo, hi, xtol=1e-15, rtol=1e-14))
+
+    def rate_cap(self, P):
+        """Largest rate with a volume fraction on the monotone branch at pressure P (x 0.999)."""
+        from scipy.optimize import brentq
+
+        if P not in self._cap:
+            params, bond = self.params, self.bond
+            phi_lo = (params.phi_a + 1e-9) if bond > 0 else 1e-3
+
+            def f(lg):
+                return float(_call(closures.pressure, phi_lo, math.exp(lg), bond, params,
+                                   check=False)) - P
+            lo, hi = math.log(self.gm) - 30, math.log(self.gm) + 30
+            self._cap.clear()
+            self._cap[P] = 0.999 * math.exp(brentq(f, lo, hi, xtol=1e-12)) if f(hi) > 0 \
+                else math.inf
+        return self._cap[P]
+
+    def _direct(self, P, gv):
+        cap = self.rate_cap(P)
+        over = np.abs(gv) > cap
+        n = gv.size
+        if not np.any(over):
+            return local_state(np.full(n, P), gv, self.bond, self.params, self.g_reg)
+        self.n_capped += 1
+        gc_ = np.where(over, np.sign(gv) * cap, gv)
+        st = local_state(np.full(n, P), gc_, self.bond, self.params, self.g_reg)
+        sec = np.abs(st.tau / gc_)
+        tau = np.where(over, st.tau * np.abs(gv) / cap, st.tau)
+        return type(st)(st.phi, tau, np.where(over, sec, st.dtau), st.eta,
+                        np.where(over, 0.0, st.dphi))
+
+    def __call__(self, gv, update_pressure=True):
+        gv = np.asarray(gv, dtype=float)
+        if self.table is not None:
+            st = self.table.state(gv)
+        else:
+            if update_pressure or self.P is None:
+                self.P = self.pressure_for(gv)
+            st = self._direct(self.P, gv)
+        neg = gv < 0.0
+        if np.any(neg):
+            # Shear reversal continued linearly with the slope of tau_r at 0 (the odd mirror
+            # carries an unstable branch just below 0: runaway counter-rotating bands).
+            self.n_reversed += 1
+            g0 = self.g_reg if self.g_reg is not None else 1e-8 * self.gm
+            two = np.array([g0, g0])
+            s0 = self.table.state(two) if self.table is not None else self._direct(self.P, two)
+            k0 = float(s0.tau[0]) / g0 * (1.0 if self.g_reg is None else math.sqrt(2.0))
+            st = type(st)(st.phi, np.where(neg, k0 * gv, st.tau), np.where(neg, k0, st.dtau),
+                          st.eta, np.where(neg, 0.0, st.dphi))
+        return st
+
+
+def _stress(gv: np.ndarray, st, dx: float, kxi2: float) -> np.ndarray:
+    """S = tau_r - K xi^2 d^2 gamma/dz^2 at the cells."""
+    return st.tau - kxi2 * _laplacian(gv, dx) if kxi2 > 0 else st.tau
+
+
+def _discrete_residual(gv, g_old, dt, st, dx, kxi2):
+    """Residual of one implicit Euler step of the finite-volume scheme (numpy, not FiPy)."""
+    return (gv - g_old) - dt * _rate(_stress(gv, st, dx, kxi2), _mobility(st.phi), dx)
+
+
+class _NewtonFiPy:
+    """The FiPy equation of one Newton iteration of the implicit Euler step.
+
+    ``TransientTerm() == DiffusionTerm(D) + CentralDifferenceConvectionTerm(c) + e.divergence
+    - DiffusionTerm((M, K xi^2))`` with the coefficients of :meth:`update` (see the module
+    docstring); ``LinearLUSolver(tolerance=1e-12, criterion="RHS")``. One expression: in FiPy
+    ``(A == B) - C`` moves C to the left-hand side (sign flip)."""
+
+    def __init__(self, n: int, dx: float, kxi2: float, g_init: np.ndarray):
+        from fipy import (CellVariable, CentralDifferenceConvectionTerm, DiffusionTerm,
+                          FaceVariable, Grid1D, TransientTerm)
+        from fipy.solvers.scipy import LinearLUSolver
+
+        self.n, self.dx, self.kxi2 = n, dx, kxi2
+        mesh = Grid1D(nx=n, dx=dx)
+        self.g = CellVariable(mesh=mesh, value=g_init, hasOld=True, name="gamma")
+        self.dif = FaceVariable(mesh=mesh, value=0.0)
+        self.conv = FaceVariable(mesh=mesh, value=0.0, rank=1)
+        self.corr = FaceVariable(mesh=mesh, value=0.0, rank=1)
+        self.mob = FaceVariable(mesh=mesh, value=1.0)
+        rhs = DiffusionTerm(coeff=self.dif) + CentralDifferenceConvectionTerm(coeff=self.conv) \
+            + self.corr.divergence
+        if kxi2 > 0:
+            rhs = rhs - DiffusionTerm(coeff=(self.mob, kxi2))
+        self.eq = TransientTerm() == rhs
+        self.solver = LinearLUSolver(tolerance=1e-12, criterion="RHS", iterations=5)
+
+    def update(self, gk: np.ndarray, st, dt: float) -> np.ndarray:
+        """Newton update about gk (the old value is ``g.old``): returns delta gamma.
+
+        flux ~ M dS^k/dz + M d(tau' (gamma - gamma^k))/dz + dM dS^k/dz, with
+        dM_f = -M_f^2 avg_f(phi' (gamma - gamma^k)); avg_f(phi' gamma) is written as
+        phi'_f avg_f(gamma) + (phi'_R - phi'_L) dz/4 d gamma/dz (convection + diffusion)."""
+        n, dx = self.n, self.dx
+        mf = _mobility(st.phi)
+        tp = st.dtau
+        pp = st.dphi
+        a = -mf ** 2 * np.diff(_stress(gk, st, dx, self.kxi2)) / dx
+        d = np.zeros(n + 1)
+        d[1:-1] = mf * 0.5 * (tp[1:] + tp[:-1]) + a * np.diff(pp) * dx / 4.0
+        c = np.zeros(n + 1)
+        c[1:-1] = mf * np.diff(tp) / dx + a * 0.5 * (pp[1:] + pp[:-1])
+        w = st.tau - tp * gk
+        pg = pp * gk
+        e = np.zeros(n + 1)
+        e[1:-1] = mf * np.diff(w) / dx - a * 0.5 * (pg[1:] + pg[:-1])
+        mo = np.empty(n + 1)
+        mo[1:-1] = mf
+        mo[0], mo[-1] = 1.0 / st.phi[0], 1.0 / st.phi[-1]
+        self.dif.setValue(d)
+        self.conv.setValue(c[None, :])
+        self.corr.setValue(e[None, :])
+        self.mob.setValue(mo)
+        self.g.setValue(gk)
+        self.eq.sweep(var=self.g, dt=dt, solver=self.solver)
+        return self.g.value - gk
+
+
 def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean: float,
                              bond: float, p_hat: float | None = None,
                              phi_mean: float | None = None, xi_d: float = 0.0,
                              n_cells: int = 200, regularization: float | None = 1e-3,
                              perturbation: float = 1e-2, seed: int | None = None,
-                             max_strain: float = 1e5, steady_tol: float = 1e-6,
-                             sweep_tol: float = 1e-9, max_sweeps: int = 20,
-                             dt0_strain: float = 1e-2, max_steps: int = 20000,
-                             record_every: int = 1, tabulate: bool = True,
+                             max_strain: float = 1e14, steady_tol: float = 1e-8,
+                             newton_tol: float = 1e-10, max_newton: int = 12,
+                             time_tol: float = 1e-2, dt0_strain: float = 1e-2,
+                             dt_max_strain: float = 1e12, fixed_dt_strain: float | None = None,
+                             max_steps: int = 3000, tabulate: bool = True,
+                             check_stability: bool | None = None,
                              progress: bool = False) -> PlaneShearResult:
     r"""Plane shear in scaled units (see the module docstring for the model and numerics).
 
@@ -277,31 +563,49 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
     xi_d : float, default 0
         Gradient length xi / d; 0 is the purely local model.
     n_cells : int
-        Uniform cells.
+        Uniform cells (>= 8).
     regularization : float or None, default 1e-3
         gamma_r / gamma_mean (see :mod:`._local`); None switches it off.
-    tabulate : bool, default True
-        With an imposed load, tabulate the local law once (:class:`._local.TabulatedLaw`,
-        interpolation error < 1e-9 relative) instead of calling the closures every sweep.
     perturbation : float
         Relative amplitude of the initial perturbation of the homogeneous state: a half cosine
-        mode (seed None) or zero-mean white noise (seed given).
-    max_strain : float
-        Give up (ConvergenceError) if not steady by this strain gamma_mean t.
+        mode (``seed`` None) or zero-mean white noise (``seed`` given).
+    max_strain, max_steps : float, int
+        Give up (ConvergenceError) if not steady by this strain gamma_mean t / these steps.
     steady_tol : float
-        Steady when the relative spread of S and the relative change of gamma per unit strain
-        are both below it (and the instability has had time to grow, i.e. the change is not a
-        slow exponential growth: see ``info['steady_reason']``).
+        Steady when the relative stress spread (max S - min S)/|mean S| and the change of gamma
+        per unit strain relative to gamma_mean are both below it.
+    newton_tol : float
+        Newton iterations stop when the update is below ``newton_tol`` gamma_mean (max norm; at
+        most ``max_newton`` iterations, else the step is retried with dt / 4). The discrete
+        residual of the last step (numpy, independent of FiPy) is ``info['final_residual']``.
+    time_tol : float
+        Local error per step of implicit Euler relative to the current deviation from the
+        homogeneous state (floored at 1e-4 ``perturbation`` gamma_mean).
+    dt0_strain, dt_max_strain : float
+        First and largest time step, in strain units gamma_mean dt.
+    fixed_dt_strain : float or None
+        If given, no error control: every step has this size (for the speed/accuracy study;
+        too large a fixed step can damp the instability, which the stability check reports).
+    tabulate : bool, default True
+        With an imposed load, tabulate the local law once (:class:`._local.TabulatedLaw`,
+        interpolation error < 1e-8 relative) instead of calling the closures every iteration.
+    check_stability : bool or None
+        Linear stability check of the final state (dense eigenvalues); default: when
+        n_cells <= 2000.
 
     Returns
     -------
     PlaneShearResult
         With ``scales=None`` (scaled arrays are copied to the SI fields).
-    """
-    from fipy import CellVariable, DiffusionTerm, FaceVariable, Grid1D, TransientTerm
-    from fipy.solvers.scipy import LinearLUSolver
-    from scipy.optimize import brentq
 
+    Raises
+    ------
+    ValueError
+        Bad input (before any work).
+    ConvergenceError
+        No steady state reached, or the stationary state reached is linearly unstable; the
+        exception carries ``.state`` (z_hat, gamma_hat, strain).
+    """
     t_start = time.perf_counter()
     h = float(gap_hat)
     if not (h > 4.0 and math.isfinite(h)):
@@ -323,7 +627,18 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
     n = int(n_cells)
     if n != n_cells or n < 8:
         raise ValueError(f"n_cells must be an integer >= 8, got {n_cells!r}")
+    if regularization is not None and not (regularization > 0 and math.isfinite(regularization)):
+        raise ValueError(f"regularization must be > 0 or None, got {regularization!r}")
+    for name, v in (("perturbation", perturbation), ("steady_tol", steady_tol),
+                    ("newton_tol", newton_tol), ("time_tol", time_tol),
+                    ("dt0_strain", dt0_strain), ("dt_max_strain", dt_max_strain)):
+        if not (v > 0 and math.isfinite(v)):
+            raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+    if fixed_dt_strain is not None and not (fixed_dt_strain > 0):
+        raise ValueError(f"fixed_dt_strain must be > 0 or None, got {fixed_dt_strain!r}")
     g_reg = None if regularization is None else float(regularization) * gm
+    if check_stability is None:
+        check_stability = n <= 2000
 
     dx = h / n
     z = (np.arange(n) + 0.5) * dx
@@ -336,226 +651,170 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
     g_init = gm * (1.0 + perturbation * pert)
     g_init *= gm / np.mean(g_init)
 
-    def pressure_for(gv):
-        if p_hat is not None:
-            return float(p_hat)
-        ge = np.abs(gv) if g_reg is None else np.hypot(gv, g_reg)
-
-        def f(lp):
-            return float(np.mean(_call(closures.volume_fraction, math.exp(lp), ge, bond,
-                                       params, check=False))) - phi_mean
-        # bracket in log p around the homogeneous estimate
-        p0 = float(_call(closures.pressure, phi_mean, gm, bond, params, check=False))
-        lo, hi = math.log(p0) - 1.0, math.log(p0) + 1.0
-        for _ in range(40):
-            try:
-                if f(lo) < 0:
-                    break
-            except ValueError:
-                pass
-            lo -= 1.0
-        for _ in range(40):
-            try:
-                if f(hi) > 0:
-                    break
-            except ValueError:
-                pass
-            hi += 1.0
-        return math.exp(brentq(f, lo, hi, xtol=1e-14, rtol=1e-13))
-
-    P = pressure_for(g_init)
-    tau_m = float(tau_at_pressure(P, np.array([gm, gm]), bond, params, g_reg)[0])
+    law = _Law(params, bond, gm, g_reg, n, p_hat, phi_mean, tabulate)
+    st0 = law(g_init)
+    tau_m = float(tau_at_pressure(law.P, np.array([gm, gm]), bond, params, g_reg)[0])
     K = tau_m / gm                      # gradient coefficient: secant viscosity at gamma_mean
     kxi2 = K * (xi_d ** 2)
 
-    mesh = Grid1D(nx=n, dx=dx)
-    g = CellVariable(mesh=mesh, value=g_init, hasOld=True, name="gamma")
-    mc = FaceVariable(mesh=mesh, value=0.0)
-    mob = FaceVariable(mesh=mesh, value=1.0)
-    # one expression: (A == B) - C moves C to the left-hand side in FiPy (sign flip)
-    if kxi2 > 0:
-        eq = TransientTerm() == DiffusionTerm(coeff=mc) - DiffusionTerm(coeff=(mob, kxi2))
-    else:
-        eq = TransientTerm() == DiffusionTerm(coeff=mc)
-    solver = LinearLUSolver(tolerance=1e-12, criterion="RHS", iterations=5)
-
-    cap_cache = {}
-
-    def rate_cap(P):
-        """Largest rate with a volume fraction on the monotone branch at pressure P (x 0.999)."""
-        if P not in cap_cache:
-            phi_lo = (params.phi_a + 1e-9) if bond > 0 else 1e-3
-
-            def f(lg):
-                return float(_call(closures.pressure, phi_lo, math.exp(lg), bond, params,
-                                   check=False)) - P
-            lo, hi = math.log(gm) - 30, math.log(gm) + 30
-            cap_cache.clear()
-            cap_cache[P] = 0.999 * math.exp(brentq(f, lo, hi, xtol=1e-12)) if f(hi) > 0 \
-                else math.inf
-        return cap_cache[P]
-
-    n_capped = [0]
-
-    def state(P, gv):
-        """local_state, extended linearly beyond the model's domain (see module docstring)."""
-        cap = rate_cap(P)
-        over = np.abs(gv) > cap
-        if not np.any(over):
-            return local_state(np.full(n, P), gv, bond, params, g_reg)
-        n_capped[0] += 1
-        gc_ = np.where(over, np.sign(gv) * cap, gv)
-        st = local_state(np.full(n, P), gc_, bond, params, g_reg)
-        sec = np.abs(st.tau / gc_)
-        tau = np.where(over, st.tau * np.abs(gv) / cap, st.tau)
-        return type(st)(st.phi, tau, np.where(over, sec, st.dtau), st.eta)
-
-    table = None
-    if p_hat is not None and tabulate:
-        g_lo = (g_reg if g_reg is not None else 1e-8 * gm)
-        table = TabulatedLaw(P, bond, params, g_reg, g_lo, min(rate_cap(P), 1e3 * gm))
-
-    n_reversed = [0]
-
-    def reversal(st, gv):
-        """Shear reversal (gamma < 0) is continued linearly with the slope of tau_r at 0.
-
-        The odd continuation tau_r(-g) = -tau_r(g) would carry a mirrored unstable branch just
-        below 0; transient undershoots of an interface into a (nearly) static band then run away
-        into counter-rotating bands. The linear continuation is a regularisation choice that only
-        acts where gamma < 0; the final state is checked not to use it."""
-        neg = gv < 0.0
-        if not np.any(neg):
-            return st
-        n_reversed[0] += 1
-        g0 = g_reg if g_reg is not None else (table.g_lo if table is not None else 1e-8 * gm)
-        s0 = (table.state(np.array([g0, g0])) if table is not None
-              else state(P, np.full(n, g0)))
-        k0 = float(s0.tau[0]) / g0 if g_reg is None else float(s0.tau[0]) / g0 * math.sqrt(2.0)
-        return type(st)(st.phi, np.where(neg, k0 * gv, st.tau), np.where(neg, k0, st.dtau),
-                        st.eta)
-
-    def coefficients(gv):
-        nonlocal P
-        if table is not None:
-            st = table.state(gv)
-        else:
-            P = pressure_for(gv)
-            st = state(P, gv)
-        st = reversal(st, gv)
-        dg = np.diff(gv)
-        dt_ = np.diff(st.tau)
-        tang = 0.5 * (st.dtau[1:] + st.dtau[:-1])
-        with np.errstate(divide="ignore", invalid="ignore"):
-            chord = np.where(np.abs(dg) > 1e-10 * gm, dt_ / dg, tang)
-        phi_f = 0.5 * (st.phi[1:] + st.phi[:-1])
-        mf = np.zeros(n + 1)
-        mf[1:-1] = 1.0 / phi_f
-        mf[0], mf[-1] = 1.0 / st.phi[0], 1.0 / st.phi[-1]
-        cf = np.zeros(n + 1)
-        cf[1:-1] = chord
-        return mf, cf, st
+    sysn = _NewtonFiPy(n, dx, kxi2, g_init)
+    g = sysn.g
 
     def stress(gv, st):
-        lap = np.empty(n)
-        lap[1:-1] = (gv[2:] - 2 * gv[1:-1] + gv[:-2]) / dx ** 2
-        lap[0] = (gv[1] - gv[0]) / dx ** 2
-        lap[-1] = (gv[-2] - gv[-1]) / dx ** 2
-        return st.tau - kxi2 * lap
+        return _stress(gv, st, dx, kxi2)
 
-    dt = dt0_strain / gm
-    dt_max = 1e4 / gm
+    dt = (fixed_dt_strain if fixed_dt_strain is not None else dt0_strain) / gm
+    dt_max = dt_max_strain / gm
     t = 0.0
-    steps = sweeps_total = rejected = 0
-    hist = dict(strain=[], spread=[], gmin=[], gmax=[], dt=[])
+    steps = iters_total = rejected = n_damped = 0
+    newton_hist = []
+    hist = dict(strain=[], spread=[], gmin=[], gmax=[], dt=[], newton=[])
     steady_reason = None
-    st = None
     last_error = ""
+    g_prev = None
+    dt_prev = None
+    floor = 1e-4 * perturbation * gm
+    spread = float("nan")
+    st = st0
+
+    def fail(msg):
+        err = ConvergenceError(msg)
+        err.state = dict(z_hat=z, gamma_hat=g.value.copy(), strain=t * gm, steps=steps)
+        return err
+
     while True:
         if steps >= max_steps or t * gm > max_strain:
-            err = ConvergenceError(
-                f"plane shear: no steady state by strain {t * gm:.3g} ({steps} steps; last "
-                f"stress spread {hist['spread'][-1] if hist['spread'] else float('nan'):.2e}, "
-                f"tolerance {steady_tol:g})")
-            err.state = dict(z_hat=z, gamma_hat=g.value.copy(), strain=t * gm)
-            raise err
+            raise fail(f"plane shear: no steady state by strain {t * gm:.3g} ({steps} steps; "
+                       f"last stress spread {spread:.2e}, tolerance {steady_tol:g})")
         g.updateOld()
         g_old = g.value.copy()
         ok = False
-        for k in range(max_sweeps):
-            try:
-                mf, cf, st = coefficients(g.value)
-            except ValueError as exc:
-                last_error = f"closure domain: {exc}"
+        res_hist = []
+        try:
+            st = law(g_old)
+        except ValueError as exc:
+            raise fail(f"plane shear: closure domain left at strain {t * gm:.3g}: {exc}")
+        for k in range(max_newton):
+            gk = g.value.copy()
+            delta = sysn.update(gk, st, dt)
+            iters_total += 1
+            if not np.all(np.isfinite(delta)):
+                last_error = "non-finite Newton update"
                 break
-            mc.setValue(mf * cf)
-            mob.setValue(mf)
-            prev = g.value.copy()
-            eq.sweep(var=g, dt=dt, solver=solver)
-            sweeps_total += 1
-            if not np.all(np.isfinite(g.value)):
+            dn = float(np.max(np.abs(delta)) / gm)
+            res_hist.append(dn)
+            if k >= 3 and dn > 10.0 * min(res_hist):
+                last_error = f"Newton diverging: updates {res_hist}"
                 break
-            if np.max(np.abs(g.value - prev)) <= sweep_tol * gm:
+            # full Newton steps (the residual is a poor merit function here: the static band is
+            # stiff, tau' ~ tau(gamma_r)/gamma_r, so a line search on it stalls); halve only
+            # a step that leaves the closure's domain
+            lam = 1.0
+            while True:
+                try:
+                    st = law(gk + lam * delta)
+                    break
+                except ValueError as exc:
+                    lam *= 0.5
+                    n_damped += 1
+                    if lam < 1.0 / 16:
+                        last_error = f"closure domain: {exc}"
+                        st = None
+                        break
+            if st is None:
+                break
+            g.setValue(gk + lam * delta)
+            # converged: below newton_tol, or stagnating at the round-off floor of the linear
+            # solves (~1e-9 gamma_mean for dt -> 1e6 strain units: cond ~ dt tau'/dz^2)
+            if lam == 1.0 and (dn <= newton_tol or (k >= 2 and dn <= 1e-8
+                                                     and dn > 0.1 * res_hist[-2])):
                 ok = True
                 break
         else:
-            last_error = (f"sweeps not converged: last update "
-                          f"{np.max(np.abs(g.value - prev)) / gm:.2e} gamma_mean")
+            last_error = f"Newton not converged in {max_newton} iterations: updates {res_hist}"
         if not ok:
             g.setValue(g_old)
             rejected += 1
-            dt *= 0.5
+            if progress:
+                print(f"  rejected dt*gm {dt * gm:.3g}: {last_error}", flush=True)
+            if fixed_dt_strain is not None:
+                raise fail(f"plane shear: implicit step dt*gamma_mean = {dt * gm:.3g} failed "
+                           f"at strain {t * gm:.3g}: {last_error}")
+            dt *= 0.25
             if dt * gm < 1e-9:
-                raise ConvergenceError(
-                    f"plane shear: time step collapsed (dt*gamma_mean = {dt * gm:.1e}) at "
-                    f"strain {t * gm:.3g}; last failure: {last_error}")
+                raise fail(f"plane shear: time step collapsed (dt*gamma_mean = {dt * gm:.1e}) at "
+                           f"strain {t * gm:.3g}; last failure: {last_error}")
             continue
+        gv = g.value.copy()
+        # local error estimate (implicit Euler vs linear predictor), relative to the deviation
+        if fixed_dt_strain is None and g_prev is not None:
+            pred = g_old + (dt / dt_prev) * (g_old - g_prev)
+            scale = max(float(np.max(np.abs(gv - gm))), floor)
+            est = float(np.max(np.abs(gv - pred))) * dt / (dt + dt_prev) / scale
+            if est > 4.0 * time_tol:
+                g.setValue(g_old)
+                rejected += 1
+                dt *= max(0.2, 0.9 * math.sqrt(time_tol / est))
+                continue
+            fac = min(4.0, max(0.3, 0.9 * math.sqrt(time_tol / max(est, 1e-300))))
+        else:
+            fac = 1.0 if fixed_dt_strain is not None else 2.0
         steps += 1
         t += dt
-        mf, cf, st = coefficients(g.value)
-        S = stress(g.value, st)
+        newton_hist.append(len(res_hist))
+        S = stress(gv, st)
         spread = float((S.max() - S.min()) / abs(S.mean()))
-        change = float(np.max(np.abs(g.value - g_old)) / (gm * dt * gm))   # per unit strain
-        dev = float(np.max(np.abs(g.value - gm)) / gm)
-        if steps % record_every == 0:
-            hist["strain"].append(t * gm)
-            hist["spread"].append(spread)
-            hist["gmin"].append(float(g.value.min()))
-            hist["gmax"].append(float(g.value.max()))
-            hist["dt"].append(dt)
+        change = float(np.max(np.abs(gv - g_old)) / (gm * dt * gm))   # per unit strain
+        dev = float(np.max(np.abs(gv - gm)) / gm)
+        hist["strain"].append(t * gm)
+        hist["spread"].append(spread)
+        hist["gmin"].append(float(gv.min()))
+        hist["gmax"].append(float(gv.max()))
+        hist["dt"].append(dt * gm)
+        hist["newton"].append(len(res_hist))
+        if progress:
+            print(f"step {steps} strain {t * gm:.4g} dt*gm {dt * gm:.3g} newton "
+                  f"{len(res_hist)} spread {spread:.2e} change {change:.2e} g/gm "
+                  f"[{gv.min() / gm:.3g}, {gv.max() / gm:.3g}] updates "
+                  f"{' '.join(f'{x:.1e}' for x in res_hist)}", flush=True)
         if spread < steady_tol and change < steady_tol:
-            # exclude a slowly growing (linearly unstable) homogeneous state: require that the
-            # relative rate of change of the deviation is small too, or that it has died out
-            dev_change = float(np.max(np.abs(g.value - g_old)) / max(
-                np.max(np.abs(g.value - gm)), 1e-300) / (dt * gm))
-            if dev < 1e-4 * max(perturbation, 1e-12):
-                steady_reason = "homogeneous"        # the perturbation decayed 1e4-fold
-                break
-            if dev_change < 1e-3 and dev > 5.0 * perturbation:
-                steady_reason = "banded"
-                break
-        if progress and (steps % 50 == 0 or progress == 2):
-            print(f"step {steps} strain {t * gm:.4g} dt*gm {dt * gm:.3g} sweeps {k + 1} "
-                  f"spread {spread:.2e} change {change:.2e} g/gm [{g.value.min() / gm:.3g}, "
-                  f"{g.value.max() / gm:.3g}]", flush=True)
-        dt = min(dt * (1.5 if k <= 4 else (1.2 if k <= 8 else 0.8)), dt_max)
+            steady_reason = "homogeneous" if dev * gm < floor else "banded"
+            break
+        g_prev, dt_prev = g_old, dt
+        dt = min(dt * fac, dt_max)
 
     gv = g.value.copy()
-    mf, cf, st = coefficients(gv)
+    st = law(gv)
     S = stress(gv, st)
+    final_residual = float(np.max(np.abs(_discrete_residual(gv, g_old, dt, st, dx, kxi2))) / gm)
+    growth = None
+    if check_stability:
+        growth = linear_growth_rate(st.dtau, st.phi, dx, kxi2) / gm
+        if growth > 1e-6:
+            raise fail(f"plane shear: the stationary state reached at strain {t * gm:.3g} is "
+                       f"linearly unstable (growth rate {growth:.3g} gamma_mean): not a steady "
+                       f"state (time step too large for the instability?)")
     u = np.concatenate([[0.0], np.cumsum(gv * dx)])
     u_c = 0.5 * (u[:-1] + u[1:])
     bands = band_analysis(z, gv, dx)
+    P = law.P
     info = dict(params=params.name, gap_hat=h, gamma_mean=gm, u_wall_hat=gm * h, bond=bond,
                 p_hat_imposed=p_hat, phi_mean=phi_mean, xi_d=xi_d, K_hat=K, n_cells=n,
                 regularization=regularization, gamma_reg_hat=g_reg, perturbation=perturbation,
-                seed=seed, steps=steps, rejected=rejected, sweeps=sweeps_total,
+                seed=seed, steps=steps, rejected=rejected, newton_iterations=iters_total,
+                damped_iterations=n_damped,
+                newton_per_step_max=int(max(newton_hist) if newton_hist else 0),
                 strain=t * gm, steady_reason=steady_reason, stress_spread=spread,
+                max_growth_rate=growth, final_residual=final_residual,
                 u_top_hat=float(u[-1]),
-                extended_beyond_domain_final=bool(np.any(np.abs(gv) > rate_cap(P))),
-                extension_evaluations=n_capped[0], reversal_evaluations=n_reversed[0],
-                reversed_final=bool(np.any(gv < 0.0)), wall_time_s=time.perf_counter() - t_start,
-                engine="fipy", code_version=code_version())
+                phi_mean_final=float(np.mean(st.phi)),
+                extended_beyond_domain_final=bool(np.any(np.abs(gv) > law.rate_cap(P))),
+                extension_evaluations=law.n_capped, reversal_evaluations=law.n_reversed,
+                reversed_final=bool(np.any(gv < 0.0)), time_tol=time_tol,
+                fixed_dt_strain=fixed_dt_strain, newton_tol=newton_tol,
+                steady_tol=steady_tol, linear_solver="LinearLUSolver(tolerance=1e-12, RHS)",
+                wall_time_s=time.perf_counter() - t_start, engine="fipy",
+                code_version=code_version())
     return PlaneShearResult(z=z, velocity=u_c, phi=np.asarray(st.phi), pressure=np.full(n, P),
                             shear_rate=gv, stress=S, z_hat=z, u_hat=u_c, gamma_hat=gv,
                             s_hat=S, p_hat=P, scales=None, bands=bands,

@@ -1,0 +1,209 @@
+"""Plane shear with shear banding (FiPy): Newton linearisation, steady banded state, modes.
+
+Checks that can fail: the FiPy Newton update against a finite-difference Jacobian of the
+discrete residual; uniform stress and the wall velocities at steady state; the equal-area
+(Maxwell) stress selected by the gradient term; linear stability of what is returned; the mass
+constraint of the fixed-mean-phi mode; the local volume fraction of the imposed-load mode; the
+regularisation effect; mesh convergence of the gradient model (slow) and the mesh dependence of
+the local model. Numbers: docs/continuum.md.
+"""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+pytest.importorskip("fipy")
+
+import cohesive_rheology as cr  # noqa: E402
+from cohesive_rheology import closures  # noqa: E402
+from cohesive_rheology.continuum import (  # noqa: E402
+    ConvergenceError, equal_area_bands, solve_plane_shear, solve_plane_shear_scaled,
+)
+from cohesive_rheology.continuum.plane_shear import (  # noqa: E402
+    _discrete_residual, _Law, _NewtonFiPy, band_analysis, linear_growth_rate,
+)
+
+PS = cr.parameter_set("hertz-vdw", mu=0.1)
+PS4 = dataclasses.replace(PS, alpha_4=0.1, name="hertz-vdw mu=0.1 alpha_4=0.1 (modified)")
+# demonstration state (docs/continuum.md): Bo* = 1e-5, p = 0.68 Bo*, U/H = 2e-4, H = 100 d
+BAND = dict(gap_hat=100.0, gamma_mean=2e-4, bond=1e-5, p_hat=6.8e-6)
+
+
+@pytest.fixture(scope="module")
+def banded50():
+    return solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=50, **BAND)
+
+
+@pytest.mark.parametrize("xi", [0.0, 2.0])
+def test_fipy_newton_update_is_the_exact_newton_step(xi):
+    # the FiPy terms (diffusion + central convection + explicit divergence + 4th order) must
+    # give delta = -J^{-1} r with J the finite-difference Jacobian of the numpy residual
+    gm, n, h = 2e-4, 24, 100.0
+    dx = h / n
+    z = (np.arange(n) + 0.5) * dx
+    law = _Law(PS4, 1e-5, gm, 2e-7, n, 6.8e-6, None, True)
+    kxi2 = float(law(np.array([gm, gm])).tau[0]) / gm * xi ** 2
+    g_old = gm * (1.0 + 0.6 * np.cos(np.pi * z / h))
+    gk = g_old * (1.0 + 0.05 * np.sin(0.7 * z))
+    dt = 20.0 / gm
+    sysn = _NewtonFiPy(n, dx, kxi2, g_old)
+    sysn.g.updateOld()
+    delta = sysn.update(gk, law(gk), dt)
+
+    def R(gv):
+        return _discrete_residual(gv, g_old, dt, law(gv), dx, kxi2)
+
+    J = np.empty((n, n))
+    for j in range(n):
+        e = np.zeros(n)
+        e[j] = 1e-6 * gk[j]
+        J[:, j] = (R(gk + e) - R(gk - e)) / (2 * e[j])
+    ref = np.linalg.solve(J, -R(gk))
+    assert np.max(np.abs(delta - ref)) < 1e-6 * np.max(np.abs(ref))
+
+
+def test_banded_steady_state_invariants(banded50):
+    r = banded50
+    gm, H = BAND["gamma_mean"], BAND["gap_hat"]
+    assert r.info["steady_reason"] == "banded"
+    # momentum balance at steady state: uniform S (relative spread below steady_tol)
+    assert np.ptp(r.s_hat) / np.mean(r.s_hat) < 1e-8
+    # walls: u = 0 at z = 0 (construction) and u = U at z = H (conservation of int gamma dz)
+    assert r.info["u_top_hat"] == pytest.approx(gm * H, rel=1e-10)
+    assert r.u_hat[0] == pytest.approx(0.5 * r.gamma_hat[0] * H / 50, rel=1e-12)
+    # what is returned is linearly stable, while the homogeneous state it came from is not
+    assert r.info["max_growth_rate"] < 0
+    law = _Law(PS4, BAND["bond"], gm, 1e-3 * gm, 50, BAND["p_hat"], None, True)
+    st = law(np.full(50, gm))
+    kxi2 = r.info["K_hat"] * 4.0
+    assert linear_growth_rate(st.dtau, st.phi, H / 50, kxi2) > 0
+    # one interface, a (nearly) static and a flowing band; nothing outside the model's domain
+    b = r.bands
+    assert b["banded"] and b["n_interfaces"] == 1
+    assert b["gamma_low"] < 0.01 * gm and b["gamma_high"] > 2.0 * gm
+    assert not r.info["extended_beyond_domain_final"] and not r.info["reversed_final"]
+    # imposed load: phi(z) is the local volume fraction at (p, gamma_e)
+    ge = np.hypot(r.gamma_hat, 1e-3 * gm)
+    phi = closures.volume_fraction(np.full(50, BAND["p_hat"]), ge, BAND["bond"], PS4)
+    np.testing.assert_allclose(r.phi, phi, rtol=1e-6)
+
+
+def test_gradient_model_selects_equal_area_stress(banded50):
+    # S = tau_r - K xi^2 gamma'' uniform => int (tau_r - S) d gamma = 0 across an interface
+    # between plateaus (Maxwell). The bands here are not full plateaus (interface ~ 1/3 of H),
+    # so allow 1e-3; the static band sits on the regularised branch at tau_r(gamma_low) = S.
+    ea = equal_area_bands(PS4, BAND["p_hat"], BAND["bond"], 1e-3 * BAND["gamma_mean"], 1.6e-3)
+    assert np.mean(banded50.s_hat) == pytest.approx(ea["S"], rel=1e-3)
+    assert banded50.bands["gamma_low"] == pytest.approx(ea["gamma_low"], rel=2e-2)
+
+
+def test_large_fixed_step_damps_the_instability_and_is_refused():
+    # implicit Euler with lambda dt >> 1 damps the growing mode: it "converges" to the unstable
+    # homogeneous state. The linear stability check must refuse to return it as steady.
+    with pytest.raises(ConvergenceError) as e:
+        solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=32, fixed_dt_strain=1e6,
+                                 max_steps=200, **BAND)
+    assert "linearly unstable" in str(e.value)
+
+
+def test_monotone_law_fixed_mean_phi_mass_constraint():
+    # noncohesive, monotone at fixed p: homogeneous steady state; the pressure is the one at
+    # which mean(phi) = phi_mean; for a homogeneous state that is closures.pressure(phi_mean)
+    gm, phim = 1e-4, 0.58
+    r = solve_plane_shear_scaled(PS, gap_hat=40.0, gamma_mean=gm, bond=0.0, phi_mean=phim,
+                                 n_cells=20, perturbation=1e-2, steady_tol=1e-8)
+    assert r.info["steady_reason"] == "homogeneous"
+    assert np.mean(r.phi) == pytest.approx(phim, abs=1e-10)
+    p_exp = float(closures.pressure(np.array([phim, phim]), np.array([gm, gm]), 0.0, PS)[0])
+    assert r.p_hat == pytest.approx(p_exp, rel=1e-6)
+    np.testing.assert_allclose(r.gamma_hat, gm, rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_banded_fixed_mean_phi_keeps_mass_and_bands():
+    # fixed mean phi: p(t) follows from the mass constraint while the bands form
+    gm = 2e-4
+    ref = solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=32, **BAND)
+    phim = float(np.mean(ref.phi))
+    r = solve_plane_shear_scaled(PS4, gap_hat=100.0, gamma_mean=gm, bond=1e-5, phi_mean=phim,
+                                 xi_d=2.0, n_cells=32)
+    assert r.info["steady_reason"] == "banded"
+    assert np.mean(r.phi) == pytest.approx(phim, abs=1e-9)
+    # same steady state as the imposed load that gives this mean phi
+    assert r.p_hat == pytest.approx(BAND["p_hat"], rel=1e-4)
+    assert np.mean(r.s_hat) == pytest.approx(np.mean(ref.s_hat), rel=1e-4)
+
+
+def test_regularisation_effect_below_tolerance(banded50):
+    # gamma_r = 1e-3 vs 5e-4 U/H: selected stress within 1e-4, flowing band width within 1 %
+    # (the static band creeps at ~3 gamma_r: the lever rule moves the width by ~ gamma_low/gm)
+    b = solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=50, regularization=5e-4, **BAND)
+    a = banded50
+    assert np.mean(b.s_hat) == pytest.approx(np.mean(a.s_hat), rel=1e-4)
+    assert b.bands["width_high"] == pytest.approx(a.bands["width_high"], rel=1e-2)
+    assert b.bands["gamma_high"] == pytest.approx(a.bands["gamma_high"], rel=1e-2)
+    assert b.bands["gamma_low"] == pytest.approx(0.5 * a.bands["gamma_low"], rel=0.1)
+
+
+def test_local_model_interface_follows_the_mesh():
+    # xi = 0: the unstable branch is anti-diffusive down to the grid scale; the interfaces are
+    # one cell wide whatever the mesh (10-90 % width ~ dz) and their number grows with N
+    res = [solve_plane_shear_scaled(PS4, xi_d=0.0, n_cells=n, **BAND) for n in (20, 40)]
+    for r in res:
+        dz = BAND["gap_hat"] / r.info["n_cells"]
+        assert r.bands["banded"]
+        assert r.bands["interface_width"] <= 1.0 * dz + 1e-9
+    assert res[1].bands["n_interfaces"] >= res[0].bands["n_interfaces"]
+
+
+@pytest.mark.slow
+def test_gradient_model_band_converges_under_refinement():
+    # Richardson: successive differences of the flowing-band width shrink at least first order
+    rs = [solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=n, **BAND) for n in (50, 100, 200)]
+    w = np.array([r.bands["width_high"] for r in rs])
+    s = np.array([np.mean(r.s_hat) for r in rs])
+    d1, d2 = abs(w[1] - w[0]), abs(w[2] - w[1])
+    assert d2 < 0.5 * d1
+    assert abs(s[2] - s[1]) < 0.5 * abs(s[1] - s[0]) + 1e-12 * s[2]
+    assert all(r.bands["n_interfaces"] == 1 for r in rs)
+
+
+def test_band_analysis_of_a_step():
+    z = (np.arange(100) + 0.5)
+    g = np.where(z < 60, 0.0, 1.0)
+    b = band_analysis(z, g, 1.0)
+    assert b["width_high"] == pytest.approx(40.0) and b["n_interfaces"] == 1
+    assert b["interface_width"] == pytest.approx(0.8)
+
+
+def test_plane_shear_si_entry_point():
+    # SI in, SI out: z from the lower wall, u(H) = U, pressure = the imposed normal stress
+    d, rho, k = 1e-3, 2500.0, 1e7
+    H, U = 0.04, 0.04 * 1e-4 * np.sqrt(k / rho) / d
+    r = solve_plane_shear(PS, gap=H, wall_speed=U, diameter=d, density=rho, stiffness=k,
+                          normal_stress=1e-4 * k, n_cells=20)
+    assert r.z[0] == pytest.approx(0.5 * H / 20) and r.z[-1] < H
+    assert r.velocity[-1] < U and r.velocity[0] > 0
+    np.testing.assert_allclose(r.shear_rate, U / H, rtol=1e-6)
+    np.testing.assert_allclose(r.pressure, 1e-4 * k)
+    df = r.to_frame()
+    assert {"z_m", "velocity_m_s", "phi", "pressure_Pa", "shear_rate_1_s"} <= set(df.columns)
+
+
+@pytest.mark.parametrize("bad", [dict(xi_d=-1.0), dict(n_cells=4), dict(regularization=-1.0),
+                                 dict(time_tol=0.0), dict(p_hat=None)])
+def test_plane_shear_bad_input(bad):
+    kw = {**BAND, "xi_d": 2.0, "n_cells": 20, **bad}
+    with pytest.raises(ValueError):
+        solve_plane_shear_scaled(PS4, **kw)
+
+
+def test_cli_plane_shear(capsys):
+    from cohesive_rheology.cli import main
+
+    rc = main(["plane-shear", "--gap", "0.04", "--wall-speed", "0.0253", "--diameter", "1e-3",
+               "--density", "2500", "--stiffness", "1e7", "--normal-stress", "1000",
+               "--cells", "20", "--xi", "0"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "homogeneous" in out
