@@ -36,6 +36,23 @@ def test_preparation_is_seeded():
     assert not np.allclose(a.pos, c.pos)
 
 
+def test_preparation_numbers_particles_cell_by_cell():
+    # prepare() renumbers the packing cell by cell (memory locality of the pair loop); the
+    # numbering must be a permutation of the packing and leave the cell keys non-decreasing
+    from cohesive_rheology.dem.engine import spatial_order
+
+    sc = Scene(phi=0.55, gamma_hat=1e-3, n_particles=200, seed=3)
+    st = prepare(sc)
+    np.testing.assert_array_equal(spatial_order(st.pos, st.L, st.ncell), np.arange(st.n))
+    rng = np.random.default_rng(0)
+    pos = rng.random((500, 3)) * 7.0
+    p = spatial_order(pos, 7.0, 5)
+    np.testing.assert_array_equal(np.sort(p), np.arange(500))
+    c = np.minimum((pos[p] / 1.4).astype(int), 4)
+    key = (c[:, 2] * 5 + c[:, 1]) * 5 + c[:, 0]
+    assert np.all(np.diff(key) >= 0)
+
+
 def test_bagnold_scaling_in_inertial_regime():
     # Inertial regime (phi = 0.50 < phi_c, noncohesive): p = alpha rho d^2 gdot^2 f(phi), Eq. (8):
     # doubling the rate multiplies p by 4 (elastic softening adds some ten per cent here).

@@ -396,6 +396,14 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
     return max_delta
 
 
+def spatial_order(pos: np.ndarray, L: float, ncell: int) -> np.ndarray:
+    """Permutation that numbers particles cell by cell (cells of edge ``L / ncell``, ordered
+    z, y, x; stable within a cell), for memory locality of the pair loop."""
+    c = np.minimum((np.asarray(pos) / (L / ncell)).astype(np.int64), ncell - 1)
+    key = (c[:, 2] * ncell + c[:, 1]) * ncell + c[:, 0]
+    return np.argsort(key, kind="stable")
+
+
 def prepare(scene: Scene, *, skin: float = DEFAULT_SKIN, quiet: bool = True) -> DEMState:
     """Random packing at the target volume fraction, at rest in the sheared frame.
 
@@ -403,7 +411,8 @@ def prepare(scene: Scene, *, skin: float = DEFAULT_SKIN, quiet: bool = True) -> 
     compression in steps of 1.5 % in phi with frictionless, cohesionless, damped dynamics until
     overlaps relax (below 1 % of d while phi < 0.62), then relaxation at the target phi.  The
     peculiar velocities are then set to zero, i.e. shear starts from the linear velocity profile.
-    Seeded by ``scene.seed``; the same scene gives the same packing.
+    Seeded by ``scene.seed``; the same scene gives the same packing.  The particles are then
+    numbered cell by cell (:func:`spatial_order`) for memory locality of the pair loop.
     """
     n = scene.n_particles
     L_target = scene.box_length
@@ -451,7 +460,11 @@ def prepare(scene: Scene, *, skin: float = DEFAULT_SKIN, quiet: bool = True) -> 
     st.gdot = scene.shear_rate
     st.r_list = scene.r_cut + skin
     st.ncell = max(1, int(st.L / st.r_list))
+    # number the particles cell by cell (z, y, x) so that neighbours sit close in memory:
+    # the force loop then reads its partners from nearby cache lines (a few % faster)
+    st.pos[:] = st.pos[spatial_order(st.pos, st.L, st.ncell)]
     st.scratch = {}
+    st.nl_start[:] = 0  # the old list refers to the old numbering (no history to carry)
     st.rebuild()
     prm_run = kernel_params(scene)
     K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
