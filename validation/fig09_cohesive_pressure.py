@@ -44,9 +44,9 @@ def main():
                             color="C3", fmt="s", mfc="none",
                             label=f"N={fc.N_OTHER}: Bo*={bo:g}, gamma_hat="
                                   f"{', '.join(f'{g:g}' for g in sorted(set(t['gamma_hat'])))}")
-    phi = np.linspace(0.46, 0.612, 200)
     for ps, ls, lab in ((fitted, "-", "fitted"), (table, "--", "Table I")):
         if ps is not None:
+            phi = np.linspace(0.46, ps.phi_c - 0.003, 200)  # Eq. (11) diverges at phi_c
             ax.plot(phi, cr.p_cohesive_1(phi, 1.0, ps.phi_c, ps.phi_a, ps.alpha_coh1), ls,
                     color="k", lw=1.2, label=f"Eq. (11), {lab}: phi_a={ps.phi_a:.3f}, "
                     f"alpha_coh1={ps.alpha_coh1:.3g}, phi_c={ps.phi_c:.3f}")
