@@ -39,8 +39,11 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+# benchmark the working tree, not an installed copy of the package
+sys.path.insert(0, str(ROOT))
 REF_CSV = ROOT / "data" / "bench_dem_reference.csv"
 SCALING_CSV = ROOT / "data" / "bench_dem_scaling.csv"
+PROFILE_CSV = ROOT / "data" / "bench_dem_profile.csv"
 FIGURE = ROOT / "docs" / "figures" / "dem_speed_scaling.png"
 WORK = Path("/tmp/cohesive_rheology_bench")
 
@@ -87,24 +90,141 @@ def _write(path: Path, rows: list[dict]) -> None:
 
 
 # ---------------------------------------------------------------------------- part 1
-def reference(steps: int, repeats: int = 2) -> list[dict]:
+def _copy_state(sc, src):
+    """A copy of the state ``src`` (positions, velocities, spins, spring history, LE offset)
+    for ``sc``, with the pair list rebuilt for ``sc``'s interaction range and forces computed."""
+    from cohesive_rheology.dem import _kernels as K
+    from cohesive_rheology.dem.engine import DEMState, kernel_params
+
+    a = dict(src.arrays())
+    scal = np.array(a["scalars"], float)
+    scal[2] = sc.r_cut + src.skin
+    scal[4] = max(1, int(src.L / scal[2]))
+    a["scalars"] = scal
+    st = DEMState.from_arrays(sc, a)
+    st.rebuild()
+    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
+                     st.gdot, kernel_params(sc), sc.dt, False, st.force, st.torque,
+                     np.zeros(K.N_ACC), False)
+    return st
+
+
+def _builtin_steps_rate(sc, make, steps: int, repeats: int) -> tuple[float, float]:
+    """Best-of particle-steps/s of the built-in time loop (``advance``) over ``steps`` steps
+    from the state ``make()`` returns, and the coordination number at the end."""
+    from cohesive_rheology.dem import _kernels as K
+    from cohesive_rheology.dem import observables as obs
+    from cohesive_rheology.dem.engine import advance, kernel_params
+
+    prm = kernel_params(sc)
+    best = 0.0
+    z = 0.0
+    for _ in range(repeats):
+        st = make()
+        acc = np.zeros(K.N_ACC)
+        t0 = time.perf_counter()
+        advance(st, prm, sc.dt, steps, acc, 4)
+        best = max(best, sc.n_particles * steps / (time.perf_counter() - t0))
+        z = obs.contact_numbers(st)["coordination"]
+    return best, z
+
+
+def same_configuration(sc_vdw, sc_none, pos0, st_sheared, steps: int, repeats: int,
+                       wd: Path) -> dict:
+    """Cost of the cohesion model itself, the vdW force on (Bo* = 5e-4, cut-off s_max) against
+    off (no cohesion) on the SAME configuration, over ``steps`` steps:
+
+    * both engines from the prepared packing ``pos0`` at rest (LAMMPS can only be started from
+      positions with a zero Lees-Edwards offset);
+    * the built-in engine alone from the cohesive state ``st_sheared`` (the vdW scene after the
+      benchmark's shear steps: positions, velocities, spins, springs and LE offset).
+    """
+    from cohesive_rheology.dem import run
+    from cohesive_rheology.dem.engine import make_state
+
+    out = {}
+    on0, z_on0 = _builtin_steps_rate(sc_vdw, lambda: make_state(sc_vdw, pos0), steps, repeats)
+    off0, z_off0 = _builtin_steps_rate(sc_none, lambda: make_state(sc_none, pos0), steps, repeats)
+    strain = steps / sc_vdw.steps_per_strain
+    loops = {}
+    for label, sc in (("on", sc_vdw), ("off", sc_none)):
+        best = 0.0
+        for _ in range(repeats):
+            run(sc, strain=strain, average_strain=strain / 2, engine="lammps", progress=False,
+                workdir=wd / label, positions=pos0)
+            best = max(best, _lammps_loop_rate(wd / label))
+        loops[label] = best
+    on1, z_on1 = _builtin_steps_rate(sc_vdw, lambda: _copy_state(sc_vdw, st_sheared), steps, repeats)
+    off1, z_off1 = _builtin_steps_rate(sc_none, lambda: _copy_state(sc_none, st_sheared), steps,
+                                       repeats)
+    out.update(
+        samecfg_steps=steps,
+        builtin_packing_vdw_on=on0, builtin_packing_vdw_off=off0,
+        builtin_packing_cost_on_over_off=off0 / on0,
+        lammps_packing_vdw_on=loops["on"], lammps_packing_vdw_off=loops["off"],
+        lammps_packing_cost_on_over_off=loops["off"] / loops["on"],
+        packing_z_end_on=z_on0, packing_z_end_off=z_off0,
+        builtin_sheared_vdw_on=on1, builtin_sheared_vdw_off=off1,
+        builtin_sheared_cost_on_over_off=off1 / on1,
+        sheared_z_end_on=z_on1, sheared_z_end_off=z_off1,
+    )
+    return out
+
+
+def _force_loop_on_off(sc_vdw, sc_none, st) -> dict:
+    """Force loop alone on the frozen configuration ``st`` (vdW scene): vdW on with its pair
+    list, vdW off on the same list (the force arithmetic) and off with the contact-only list."""
+    from cohesive_rheology.dem import _kernels as K
+    from cohesive_rheology.dem.engine import kernel_params
+
+    def t_forces(state, prm, reps=200):
+        f = np.zeros_like(state.force)
+        t = np.zeros_like(state.torque)
+        acc = np.zeros(K.N_ACC)
+        h0 = state.hist.copy()
+        best = 1e30
+        for _ in range(5):
+            t0 = time.process_time()
+            for _ in range(reps):
+                K.compute_forces(state.pos, state.vel, state.omega, state.nl_start, state.nl_j,
+                                 state.hist, state.L, state.sf[1], state.gdot, prm, sc_vdw.dt,
+                                 True, f, t, acc, False)
+            best = min(best, (time.process_time() - t0) / reps)
+        state.hist[:] = h0
+        return best
+
+    prm_on = kernel_params(sc_vdw)
+    prm_off = kernel_params(sc_none)
+    on = t_forces(st, prm_on)
+    off_same_list = t_forces(st, prm_off)
+    off = t_forces(_copy_state(sc_none, st), prm_off)
+    return {"force_on_us": on * 1e6, "force_off_same_list_us": off_same_list * 1e6,
+            "force_off_us": off * 1e6}
+
+
+def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[dict]:
     from cohesive_rheology.dem import Scene, run
-    from cohesive_rheology.dem.engine import prepare
+    from cohesive_rheology.dem import _kernels as K
+    from cohesive_rheology.dem.engine import advance, kernel_params, prepare
 
     rows = []
+    load0 = os.getloadavg()
     prov = _provenance()
     # warm-up: numba compilation (cached) and LAMMPS library load stay out of the timings
     tiny = Scene(phi=0.6, gamma_hat=1e-2, n_particles=200, cohesion="vdw", bond=5e-4)
     run(tiny, strain=0.05, average_strain=0.05, progress=False)
     run(tiny.replace(cohesion="none", bond=0.0), strain=0.05, average_strain=0.05, progress=False)
-    print(f"reference scene {REFERENCE}, {steps} shear steps each")
+    print(f"reference scene {REFERENCE}, {steps} shear steps each, best of {repeats}; "
+          f"load average {load0[0]:.2f} {load0[1]:.2f} {load0[2]:.2f} at the start")
     print(
         f"{'scene':10s} {'builtin':>14s} {'LAMMPS run()':>14s} {'LAMMPS loop':>14s} "
-        f"{'ratio':>7s} {'ratio(loop)':>11s}"
+        f"{'ratio':>7s} {'ratio(loop)':>11s}   (particle-steps/s)"
     )
     rates = {}
+    scenes = {}
     for label, kw in (("none", {}), ("vdw", dict(cohesion="vdw", bond=5e-4))):
         sc = Scene(**REFERENCE, **kw)
+        scenes[label] = sc
         pos = np.array(prepare(sc).pos)
         strain = steps / sc.steps_per_strain
         wd = WORK / f"reference_{label}"
@@ -128,7 +248,8 @@ def reference(steps: int, repeats: int = 2) -> list[dict]:
             rl = max(rl, res_l.particle_steps_per_s)
             loop = max(loop, _lammps_loop_rate(wd))
         rates[label] = (rb, rl, loop)
-        print(f"{label:10s} {rb:14.4g} {rl:14.4g} {loop:14.4g} {rb / rl:7.2f} {rb / loop:11.2f}")
+        print(f"{label:10s} {rb:14.4g} {rl:14.4g} {loop:14.4g} {rb / rl:7.2f} {rb / loop:11.2f}",
+              flush=True)
         rows.append(
             dict(
                 scene=label,
@@ -142,18 +263,214 @@ def reference(steps: int, repeats: int = 2) -> list[dict]:
                 ratio_builtin_over_lammps_loop=rb / loop,
                 builtin_p=res_b.pressure,
                 lammps_p=res_l.pressure,
+                builtin_z=res_b.coordination,
+                lammps_z=res_l.coordination,
                 best_of=repeats,
                 **prov,
             )
         )
     cb = rates["none"][0] / rates["vdw"][0]
     cl = rates["none"][1] / rates["vdw"][1]
-    print(f"cost with vdW / without: builtin {cb:.2f}x (target <= 1.3x), LAMMPS {cl:.2f}x")
-    print("anchor: issue 3 targets ratio >= 1.0 (aim 1.5) for both scenes on one core")
+    cll = rates["none"][2] / rates["vdw"][2]
+    print(f"(a) cost vdW scene / no-cohesion scene (physics included: Z "
+          f"{rows[1]['builtin_z']:.2f} vs {rows[0]['builtin_z']:.2f}): builtin {cb:.2f}x "
+          f"(target <= 1.3x), LAMMPS {cl:.2f}x (loop {cll:.2f}x)")
+    # (b) the cohesion model itself: the same configuration with the vdW force on and off
+    sc_v, sc_n = scenes["vdw"], scenes["none"]
+    st = prepare(sc_v)
+    pos0 = np.array(st.pos)
+    advance(st, kernel_params(sc_v), sc_v.dt, steps, np.zeros(K.N_ACC), 4)
+    same = same_configuration(sc_v, sc_n, pos0, st, samecfg_steps, repeats,
+                              WORK / "same_configuration")
+    fl = _force_loop_on_off(sc_v, sc_n, st)
+    same.update(fl)
+    print(f"(b) cost vdW on / off on the same configuration, {samecfg_steps} steps:")
+    print(f"    from the prepared packing at rest: builtin "
+          f"{same['builtin_packing_cost_on_over_off']:.2f}x, LAMMPS (loop) "
+          f"{same['lammps_packing_cost_on_over_off']:.2f}x (Z at the end "
+          f"{same['packing_z_end_on']:.2f} on, {same['packing_z_end_off']:.2f} off)")
+    print(f"    from the cohesive state after {steps} steps (Z {same['sheared_z_end_on']:.2f} on, "
+          f"{same['sheared_z_end_off']:.2f} off at the end): builtin "
+          f"{same['builtin_sheared_cost_on_over_off']:.2f}x (LAMMPS cannot be started from a "
+          "sheared Lees-Edwards offset through the backend)")
+    print(f"    force loop alone on that frozen configuration (CPU time): vdW on "
+          f"{fl['force_on_us']:.0f} us, off with the same pair list "
+          f"{fl['force_off_same_list_us']:.0f} us ({fl['force_on_us'] / fl['force_off_same_list_us']:.2f}x: "
+          f"the force arithmetic), off with the contact-only list {fl['force_off_us']:.0f} us "
+          f"({fl['force_on_us'] / fl['force_off_us']:.2f}x: arithmetic + pairs inside s_max)")
+    print("anchor: issue 3 targets ratio >= 1.0 (aim 1.5) for both scenes on one core, "
+          "and the builtin cost with cohesion within 1.3x of the cost without")
+    load1 = os.getloadavg()
+    print(f"load average at the end {load1[0]:.2f} {load1[1]:.2f} {load1[2]:.2f}")
     for r in rows:
         r["builtin_cost_vdw_over_none"] = cb
         r["lammps_cost_vdw_over_none"] = cl
+        r["lammps_loop_cost_vdw_over_none"] = cll
+        r.update(same)
+        r["loadavg_1min_start"] = load0[0]
+        r["loadavg_1min_end"] = load1[0]
     _write(REF_CSV, rows)
+    return rows
+
+
+# ---------------------------------------------------------------------------- profile
+def profile(steps: int) -> list[dict]:
+    """Step-by-step cost of the built-in engine on the two reference scenes, measured on the
+    state each reaches after ``steps`` shear steps (CPU time, best of several, so that other
+    processes on a shared machine disturb it less).  Prints and returns the breakdown."""
+    from numba import njit
+
+    from cohesive_rheology.dem import Scene
+    from cohesive_rheology.dem import _kernels as K
+    from cohesive_rheology.dem import observables as obs
+    from cohesive_rheology.dem.engine import DEMState, advance, kernel_params, prepare
+
+    @njit(cache=True, error_model="numpy", fastmath={"contract"})
+    def traverse(pos, nl_start, nl_j, L, offset, rc2, d2):
+        """Minimum image and r^2 of every listed pair (the list traversal alone)."""
+        s = 0.0
+        nin = 0
+        nc = 0
+        for i in range(pos.shape[0]):
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            for k in range(nl_start[i], nl_start[i + 1]):
+                j = nl_j[k]
+                dx, dy, dz = K.min_image(xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset)
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 < rc2:
+                    nin += 1
+                    if r2 < d2:
+                        nc += 1
+                    s += r2
+        return s, nin, nc
+
+    def best(fn, reps, rounds=5):
+        b = 1e30
+        for _ in range(rounds):
+            t0 = time.process_time()
+            for _ in range(reps):
+                fn()
+            b = min(b, (time.process_time() - t0) / reps)
+        return b
+
+    rows = []
+    us = 1e6
+    print(f"profile of the built-in engine after {steps} shear steps of each reference scene "
+          f"(CPU time per step, best of 5; load average {os.getloadavg()[0]:.2f})")
+    for label, kw in (("none", {}), ("vdw", dict(cohesion="vdw", bond=5e-4))):
+        sc = Scene(**REFERENCE, **kw)
+        prm = kernel_params(sc)
+        st = prepare(sc)
+        acc = np.zeros(K.N_ACC)
+        advance(st, prm, sc.dt, steps, acc, 4)
+        n = sc.n_particles
+        snap = st.arrays()
+
+        def fresh():
+            return DEMState.from_arrays(sc, snap)
+
+        # whole step (time loop, rebuilds included) over 2000 steps from the snapshot
+        nstep = 2000
+        box = {}
+
+        def whole():
+            s = fresh()
+            advance(s, prm, sc.dt, nstep, np.zeros(K.N_ACC), 4)
+            box["rebuilds"] = s.rebuilds - st.rebuilds
+
+        t_step = best(whole, 1, 3) / nstep
+        every = nstep / max(box["rebuilds"], 1)
+        # force loop on the frozen configuration: full, without history update, vdW off
+        f = np.zeros_like(st.force)
+        t = np.zeros_like(st.torque)
+        a = np.zeros(K.N_ACC)
+
+        def forces(p, upd, do_acc):
+            def go():
+                K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L,
+                                 st.sf[1], st.gdot, p, sc.dt, upd, f, t, a, do_acc)
+            return go
+
+        h0 = st.hist.copy()
+        t_f = best(forces(prm, True, False), 200)
+        t_fa = best(forces(prm, True, True), 200)
+        t_fr = best(forces(prm, False, False), 200)
+        st.hist[:] = h0
+        prm_off = prm.copy()
+        prm_off[K.P_COH] = K.COH_NONE
+        t_foff = best(forces(prm_off, True, False), 200)
+        st.hist[:] = h0
+        rc2 = sc.r_cut**2
+        d2 = sc.diameter**2
+        t_tr = best(lambda: traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2), 200)
+        _, nin, nc = traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2)
+        m = st.n_pairs
+        # list build (with and without carrying the history over)
+        st._ensure_scratch()
+        sc_ = st.scratch
+        empty_start = np.zeros(n + 1, np.int64)
+
+        def build(old_start):
+            def go():
+                K.build_neighbor_list(st.pos, st.L, st.sf[1], st.r_list, st.ncell, sc_["head"],
+                                      sc_["nxt"], sc_["stamp"], old_start, st.nl_j, st.hist,
+                                      sc_["nb_start"], sc_["nb_j"], sc_["nb_hist"])
+            return go
+
+        t_b = best(build(st.nl_start), 20)
+        t_b0 = best(build(empty_start), 20)
+        # integration + LE shift/wrap: the time loop with an empty pair list, no rebuild
+        def integ():
+            s = fresh()
+            s.nl_start[:] = 0
+            s.skin = 1e9
+            advance(s, prm, sc.dt, nstep, np.zeros(K.N_ACC), 4)
+
+        t_int = best(integ, 1, 3) / nstep
+        # sampling: one obs.sample per sample interval of the benchmark's run()
+        nb = obs.n_profile_bins(sc.box_length)
+        acc1 = np.zeros(K.N_ACC)
+        acc1[18] = 1.0
+        t_s = best(lambda: obs.sample(st, acc1, nb), 50)
+        sample_every = int(min(2000, max(50, steps // 1000)))
+        t_force = 0.75 * t_f + 0.25 * t_fa  # stresses accumulated every 4th step
+        row = dict(
+            scene=label, n_particles=n, pairs=m, contacts=nc, vdw_only_pairs=nin - nc,
+            skin_pairs=m - nin, z=2.0 * nc / n, rebuild_every_steps=every,
+            step_us=t_step * us, force_loop_us=t_force * us, force_virial_extra_us=(t_fa - t_f) * us,
+            traversal_us=t_tr * us, history_update_us=(t_f - t_fr) * us,
+            vdw_force_us=(t_f - t_foff) * us, build_us=t_b * us,
+            build_history_carry_us=(t_b - t_b0) * us, build_per_step_us=t_b / every * us,
+            integration_us=t_int * us, sampling_per_step_us=t_s / sample_every * us,
+            sample_every=sample_every,
+        )
+        row["remainder_us"] = row["step_us"] - row["force_loop_us"] - row["build_per_step_us"] - row["integration_us"]
+        rows.append(row)
+        print(f"--- {label}: {m} listed pairs ({m / n:.2f} per particle): {nc} contacts (Z = "
+              f"{2 * nc / n:.2f}), {nin - nc} inside s_max not touching, {m - nin} in the skin "
+              f"only; r_list = {st.r_list:.3f} d")
+        pct = lambda x: f"{x / row['step_us'] * 100:5.1f} %"  # noqa: E731
+        print(f"  time step, all included        {row['step_us']:7.1f} us  ({n / t_step:.3g} particle-steps/s)")
+        print(f"  force loop                     {row['force_loop_us']:7.1f} us  {pct(row['force_loop_us'])}")
+        print(f"    traversal (min image + r^2)  {row['traversal_us']:7.1f} us  (all listed pairs)")
+        print(f"    contact + cohesion physics   {row['force_loop_us'] - row['traversal_us']:7.1f} us  "
+              f"({(row['force_loop_us'] - row['traversal_us']) / max(nc, 1) * 1e3:.1f} ns per contact incl. vdW pairs)")
+        print(f"    of which vdW force           {row['vdw_force_us']:7.1f} us  (vdW on - off, same list)")
+        print(f"    of which history update      {row['history_update_us']:7.1f} us  (springs advanced and stored vs read only)")
+        print(f"    stress virial (every 4th)    {0.25 * row['force_virial_extra_us']:7.1f} us")
+        print(f"  list build                     {row['build_us']:7.1f} us  every {every:.0f} steps "
+              f"-> {row['build_per_step_us']:.2f} us/step {pct(row['build_per_step_us'])} "
+              f"(history carry-over {row['build_history_carry_us']:.0f} us of it)")
+        print(f"  integration + LE shift/wrap    {row['integration_us']:7.1f} us  {pct(row['integration_us'])}")
+        print(f"  remainder (caches, in the loop) {row['remainder_us']:6.1f} us  {pct(row['remainder_us'])}")
+        print(f"  sampling in run()              {row['sampling_per_step_us']:7.2f} us/step "
+              f"(one sample of {t_s * us:.0f} us every {sample_every} steps)")
+    prov = _provenance()
+    for r in rows:
+        r.update(prov)
+    _write(PROFILE_CSV, rows)
     return rows
 
 
@@ -270,15 +587,20 @@ def _figure(rows: list[dict], ranks_list: list[int]) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--part", choices=("reference", "scaling", "both"), default="both")
+    ap.add_argument("--part", choices=("reference", "profile", "scaling", "both"), default="both",
+                    help="both = reference + scaling; profile = step-by-step cost breakdown")
     ap.add_argument("--steps", type=int, default=20000, help="shear steps of the reference runs")
     ap.add_argument("--scaling-steps", type=int, default=300)
     ap.add_argument("--n-max", type=int, default=64000)
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--repeats", type=int, default=2, help="best of this many runs")
+    ap.add_argument("--samecfg-steps", type=int, default=2000,
+                    help="steps of the same-configuration vdW on/off comparison")
     args = ap.parse_args(argv)
     if args.part in ("reference", "both"):
-        reference(args.steps, args.repeats)
+        reference(args.steps, args.repeats, args.samecfg_steps)
+    if args.part == "profile":
+        profile(args.steps)
     if args.part in ("scaling", "both"):
         ns = [n for n in (1000, 2000, 4000, 8000, 16000, 32000, 64000) if n <= args.n_max]
         scaling(ns, args.scaling_steps, [int(r) for r in args.ranks.split(",")], args.repeats)
