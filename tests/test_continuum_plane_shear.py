@@ -149,7 +149,7 @@ def test_regularisation_effect_below_tolerance(banded50):
 def test_local_model_interface_follows_the_mesh():
     # xi = 0: the unstable branch is anti-diffusive down to the grid scale; the interfaces are
     # one cell wide whatever the mesh (10-90 % width ~ dz) and their number grows with N
-    res = [solve_plane_shear_scaled(PS4, xi_d=0.0, n_cells=n, **BAND) for n in (20, 40)]
+    res = [solve_plane_shear_scaled(PS4, xi_d=0.0, n_cells=n, **BAND) for n in (16, 32)]
     for r in res:
         dz = BAND["gap_hat"] / r.info["n_cells"]
         assert r.bands["banded"]
