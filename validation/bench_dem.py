@@ -64,18 +64,21 @@ def _provenance() -> dict:
     }
 
 
-def _lammps_loop_rate(workdir: Path) -> float:
-    """Particle-steps/s that LAMMPS reports for its shear runs (mean of the 'Performance' lines
-    after the preparation, weighted by steps), from log.lammps."""
+def _lammps_loop_rate(workdir: Path, cpu: bool = False) -> float:
+    """Particle-steps/s of LAMMPS's shear runs from log.lammps: particle-steps over the summed
+    'Loop time' (wall), or with ``cpu`` over the loop's CPU time ('Loop time' times the
+    '% CPU use' LAMMPS prints after it)."""
     txt = (workdir / "log.lammps").read_text()
     loops = re.findall(
-        r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms", txt
+        r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms"
+        r"(?:.*?\n([0-9.]+)% CPU use)?", txt, flags=re.S
     )
     tot_t = tot_ps = 0.0
-    for t, _p, steps, atoms in loops:
+    for t, _p, steps, atoms, use in loops:
         if int(steps) == 0:
             continue
-        tot_t += float(t)
+        frac = float(use) / 100.0 if (cpu and use) else 1.0
+        tot_t += float(t) * frac
         tot_ps += int(steps) * int(atoms)
     return tot_ps / tot_t if tot_t > 0 else float("nan")
 
@@ -110,8 +113,8 @@ def _copy_state(sc, src):
 
 
 def _builtin_steps_rate(sc, make, steps: int, repeats: int) -> tuple[float, float]:
-    """Best-of particle-steps/s of the built-in time loop (``advance``) over ``steps`` steps
-    from the state ``make()`` returns, and the coordination number at the end."""
+    """Best-of particle-steps per CPU second of the built-in time loop (``advance``) over
+    ``steps`` steps from the state ``make()`` returns, and the coordination number at the end."""
     from cohesive_rheology.dem import _kernels as K
     from cohesive_rheology.dem import observables as obs
     from cohesive_rheology.dem.engine import advance, kernel_params
@@ -122,9 +125,9 @@ def _builtin_steps_rate(sc, make, steps: int, repeats: int) -> tuple[float, floa
     for _ in range(repeats):
         st = make()
         acc = np.zeros(K.N_ACC)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         advance(st, prm, sc.dt, steps, acc, 4)
-        best = max(best, sc.n_particles * steps / (time.perf_counter() - t0))
+        best = max(best, sc.n_particles * steps / (time.process_time() - t0))
         z = obs.contact_numbers(st)["coordination"]
     return best, z
 
@@ -152,7 +155,7 @@ def same_configuration(sc_vdw, sc_none, pos0, st_sheared, steps: int, repeats: i
         for _ in range(repeats):
             run(sc, strain=strain, average_strain=strain / 2, engine="lammps", progress=False,
                 workdir=wd / label, positions=pos0)
-            best = max(best, _lammps_loop_rate(wd / label))
+            best = max(best, _lammps_loop_rate(wd / label, cpu=True))
         loops[label] = best
     on1, z_on1 = _builtin_steps_rate(sc_vdw, lambda: _copy_state(sc_vdw, st_sheared), steps, repeats)
     off1, z_off1 = _builtin_steps_rate(sc_none, lambda: _copy_state(sc_none, st_sheared), steps,
@@ -221,20 +224,27 @@ def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[d
         f"{'ratio':>7s} {'ratio(loop)':>11s}   (particle-steps/s)"
     )
     rates = {}
+    cpu_rates = {}
     scenes = {}
     for label, kw in (("none", {}), ("vdw", dict(cohesion="vdw", bond=5e-4))):
         sc = Scene(**REFERENCE, **kw)
         scenes[label] = sc
+        c0 = time.process_time()
         pos = np.array(prepare(sc).pos)
+        cpu_prep = time.process_time() - c0  # the built-in run() prepares the same packing
         strain = steps / sc.steps_per_strain
         wd = WORK / f"reference_{label}"
         # best of `repeats` alternating runs: on a shared machine the fastest run is the one
-        # least disturbed by other processes
-        rb = rl = loop = 0.0
+        # least disturbed by other processes.  Besides the wall-clock rates (the figure of
+        # merit), rates per CPU second of this process (LAMMPS runs in-process on one rank)
+        # are less sensitive to other load: the numbers a quiet machine would give.
+        rb = rl = loop = cb_ = cl_ = cloop = 0.0
         for _ in range(repeats):
+            c0 = time.process_time()
             res_b = run(
                 sc, strain=strain, average_strain=strain / 2, engine="builtin", progress=False
             )
+            c1 = time.process_time()
             res_l = run(
                 sc,
                 strain=strain,
@@ -244,12 +254,20 @@ def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[d
                 workdir=wd,
                 positions=pos,
             )
+            c2 = time.process_time()
+            ps = sc.n_particles * res_b.steps
             rb = max(rb, res_b.particle_steps_per_s)
             rl = max(rl, res_l.particle_steps_per_s)
             loop = max(loop, _lammps_loop_rate(wd))
+            cb_ = max(cb_, ps / (c1 - c0 - cpu_prep))
+            cl_ = max(cl_, sc.n_particles * res_l.steps / (c2 - c1))
+            cloop = max(cloop, _lammps_loop_rate(wd, cpu=True))
         rates[label] = (rb, rl, loop)
-        print(f"{label:10s} {rb:14.4g} {rl:14.4g} {loop:14.4g} {rb / rl:7.2f} {rb / loop:11.2f}",
-              flush=True)
+        cpu_rates[label] = (cb_, cl_, cloop)
+        print(f"{label:10s} {rb:14.4g} {rl:14.4g} {loop:14.4g} {rb / rl:7.2f} {rb / loop:11.2f}"
+              f"   wall clock", flush=True)
+        print(f"{'':10s} {cb_:14.4g} {cl_:14.4g} {cloop:14.4g} {cb_ / cl_:7.2f} {cb_ / cloop:11.2f}"
+              f"   per CPU second", flush=True)
         rows.append(
             dict(
                 scene=label,
@@ -261,6 +279,11 @@ def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[d
                 lammps_loop_particle_steps_per_s=loop,
                 ratio_builtin_over_lammps=rb / rl,
                 ratio_builtin_over_lammps_loop=rb / loop,
+                builtin_cpu_particle_steps_per_s=cb_,
+                lammps_cpu_particle_steps_per_s=cl_,
+                lammps_loop_cpu_particle_steps_per_s=cloop,
+                ratio_cpu_builtin_over_lammps=cb_ / cl_,
+                ratio_cpu_builtin_over_lammps_loop=cb_ / cloop,
                 builtin_p=res_b.pressure,
                 lammps_p=res_l.pressure,
                 builtin_z=res_b.coordination,
@@ -272,9 +295,13 @@ def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[d
     cb = rates["none"][0] / rates["vdw"][0]
     cl = rates["none"][1] / rates["vdw"][1]
     cll = rates["none"][2] / rates["vdw"][2]
+    ccb = cpu_rates["none"][0] / cpu_rates["vdw"][0]
+    ccl = cpu_rates["none"][1] / cpu_rates["vdw"][1]
+    ccll = cpu_rates["none"][2] / cpu_rates["vdw"][2]
     print(f"(a) cost vdW scene / no-cohesion scene (physics included: Z "
           f"{rows[1]['builtin_z']:.2f} vs {rows[0]['builtin_z']:.2f}): builtin {cb:.2f}x "
-          f"(target <= 1.3x), LAMMPS {cl:.2f}x (loop {cll:.2f}x)")
+          f"(target <= 1.3x), LAMMPS {cl:.2f}x (loop {cll:.2f}x); per CPU second: builtin "
+          f"{ccb:.2f}x, LAMMPS {ccl:.2f}x (loop {ccll:.2f}x)")
     # (b) the cohesion model itself: the same configuration with the vdW force on and off
     sc_v, sc_n = scenes["vdw"], scenes["none"]
     st = prepare(sc_v)
@@ -284,7 +311,7 @@ def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[d
                               WORK / "same_configuration")
     fl = _force_loop_on_off(sc_v, sc_n, st)
     same.update(fl)
-    print(f"(b) cost vdW on / off on the same configuration, {samecfg_steps} steps:")
+    print(f"(b) cost vdW on / off on the same configuration, {samecfg_steps} steps (per CPU second):")
     print(f"    from the prepared packing at rest: builtin "
           f"{same['builtin_packing_cost_on_over_off']:.2f}x, LAMMPS (loop) "
           f"{same['lammps_packing_cost_on_over_off']:.2f}x (Z at the end "
@@ -306,6 +333,9 @@ def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[d
         r["builtin_cost_vdw_over_none"] = cb
         r["lammps_cost_vdw_over_none"] = cl
         r["lammps_loop_cost_vdw_over_none"] = cll
+        r["builtin_cpu_cost_vdw_over_none"] = ccb
+        r["lammps_cpu_cost_vdw_over_none"] = ccl
+        r["lammps_loop_cpu_cost_vdw_over_none"] = ccll
         r.update(same)
         r["loadavg_1min_start"] = load0[0]
         r["loadavg_1min_end"] = load1[0]
@@ -339,11 +369,9 @@ def profile(steps: int) -> list[dict]:
                 j = nl_j[k]
                 dx, dy, dz = K.min_image(xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset)
                 r2 = dx * dx + dy * dy + dz * dz
-                if r2 < rc2:
-                    nin += 1
-                    if r2 < d2:
-                        nc += 1
-                    s += r2
+                s += r2
+                nin += 1 if r2 < rc2 else 0
+                nc += 1 if r2 < d2 else 0
         return s, nin, nc
 
     def best(fn, reps, rounds=5):
