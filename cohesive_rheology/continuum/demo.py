@@ -57,7 +57,7 @@ def run_demo(outdir: Path, *, n_cells: int = 100) -> list[Path]:
                                  n_cells=n_cells, regularization=1e-3)
     ea = equal_area_bands(ps4, P, bond, greg, 1.6e-3)
     b = r.bands
-    g = np.geomspace(1e-8, 1.6e-3, 400)
+    g = np.geomspace(2e-7, 1.6e-3, 400)
     fig, ax = plt.subplots(1, 3, figsize=(12, 3.8))
     for a4, pset in ((3.0, ps), (0.1, ps4)):
         tau, _ = flow_curve(pset, g, bond, p_hat=P, gamma_reg=greg)
@@ -67,6 +67,7 @@ def run_demo(outdir: Path, *, n_cells: int = 100) -> list[Path]:
                   label=f"selected S/p = {np.mean(r.s_hat) / P:.4f}")
     ax[0].plot([b["gamma_low"] / gm, b["gamma_high"] / gm], [np.mean(r.s_hat) / P] * 2, "ro",
                ms=4)
+    ax[0].set_ylim(0.42, 0.50)
     ax[0].set_xlabel("gamma / gamma_mean")
     ax[0].set_ylabel("tau / p at fixed p = 0.68 Bo*")
     ax[0].legend(fontsize=7)
