@@ -31,6 +31,52 @@ def test_block_average_recovers_ar1_standard_error():
     assert naive < 0.4 * exact  # the naive error would be far too small
 
 
+def ar1_exact_sem(n: int, a: float) -> float:
+    """Exact standard error of the mean of n samples of the unit-innovation AR(1) series."""
+    var = 1.0 / (1.0 - a * a)
+    t = np.arange(1, n)
+    return math.sqrt(var / n * (1.0 + 2.0 * np.sum((1.0 - t / n) * a**t)))
+
+
+@pytest.mark.parametrize("n, tau", [(128, 20.0), (500, 80.0), (512, 25.0), (64, 4.0)])
+def test_block_average_short_series_unbiased(n, tau):
+    # series only 6-20 integrated times long, like a 2-strain DEM average (n/tau = 6 in p):
+    # plain blocking (the estimator before the model fit) reports 0.55-0.8 of the true error
+    # here; the reported error must be right on average to 20 % (mean over 150 replicas,
+    # whose own scatter is ~4 %), and the replica scatter must agree with the exact error
+    a = (tau - 1.0) / (tau + 1.0)  # AR(1) integrated time (1 + a) / (1 - a)
+    exact = ar1_exact_sem(n, a)
+    res = [block_average(ar1(n, a, 1000 + s)) for s in range(150)]
+    sems = np.array([r.sem for r in res])
+    means = np.array([r.mean for r in res])
+    assert means.std(ddof=1) == pytest.approx(exact, rel=0.2)  # the synthetic data are right
+    assert np.mean(sems) == pytest.approx(exact, rel=0.2)
+    assert not any(r.converged for r in res[:20]) or n / tau > 15
+
+
+def test_block_average_smooth_short_series():
+    # samples that are averages over a sampling interval of a faster process (as the DEM's
+    # stresses are) are smoother at short lags than AR(1); the fitted stretched/compressed
+    # exponential must still give the right error on average (to 25 %)
+    rng = np.random.default_rng(5)
+    k, a_f, n = 8, 0.99, 300  # fine steps per sample, fine AR(1) coefficient, samples
+    sems, means = [], []
+    for _ in range(120):
+        e = rng.normal(size=k * n + 2000)
+        f = np.empty_like(e)
+        f[0] = e[0] / math.sqrt(1 - a_f**2)
+        for i in range(1, f.size):
+            f[i] = a_f * f[i - 1] + e[i]
+        x = f[2000:].reshape(n, k).mean(axis=1)
+        b = block_average(x)
+        sems.append(b.sem)
+        means.append(b.mean)
+    # exact: fine-step AR(1) mean over k n steps
+    exact = ar1_exact_sem(k * n, a_f)
+    assert np.std(means, ddof=1) == pytest.approx(exact, rel=0.2)
+    assert np.mean(sems) == pytest.approx(exact, rel=0.25)
+
+
 def test_block_average_uncorrelated():
     x = np.random.default_rng(1).normal(size=3000)
     b = block_average(x)

@@ -1,7 +1,8 @@
 """Results of a shear run, and the statistics both engines share.
 
-* :func:`block_average` — mean and standard error of a correlated time series by
-  Flyvbjerg-Petersen blocking, with the automatic plateau choice of Jonsson (2018).
+* :func:`block_average` — mean and standard error of a correlated time series from the
+  Flyvbjerg-Petersen blocking curve: its plateau (automatic choice of Jonsson 2018) for long
+  series, a fit of its expected shape for series only a few correlation times long.
 * :func:`ratio_average` — a ratio of means (e.g. ``eta = tau / p``) with its error by the
   delta method, correlations between numerator and denominator included.
 * :func:`homogeneity` — the Appendix A verdict from velocity and volume-fraction profiles.
@@ -74,19 +75,24 @@ class BlockAverage:
     mean : float
         Sample mean.
     sem : float
-        Standard error of the mean, correlations accounted for by blocking.
+        Standard error of the mean, correlations accounted for (see :func:`block_average`).
     n_samples : int
         Samples used.
     level : int
-        Blocking level chosen (block length ``2**level`` samples).
+        Blocking level of the plateau (block length ``2**level`` samples), or of the coarsest
+        level with at least 8 blocks when there is no plateau.
     n_eff : float
-        Effective number of independent samples, ``var / sem^2``.
+        Effective number of independent samples, ``var / sem^2`` (about ``n / tau_int``).
     converged : bool
-        Whether the error is trustworthy: Jonsson's test passed, no coarser level (with at
-        least 8 blocks) gives a significantly larger error, and the series is longer than 50
-        integrated autocorrelation times.  False means the series is too short for its
-        correlation time; ``sem`` is then a conservative estimate that may still be too small:
-        run longer.
+        Whether the series is long enough for a model-free error: Jonsson's test passed, no
+        coarser level (with at least 8 blocks) gives a significantly larger error, and the
+        series is longer than 50 integrated autocorrelation times.  False means the error
+        comes from the correlation model fitted to the blocking curve (``method = "model"``):
+        unbiased on average for the series measured in this project, but itself uncertain by
+        about ``1 / sqrt(n_eff)``; run longer for a firm error.
+    method : str
+        ``"blocking"`` (plateau of the blocking curve, long series) or ``"model"`` (fit of the
+        expected blocking curve, short series), ``"naive"`` for fewer than 8 samples.
     """
 
     mean: float
@@ -95,6 +101,7 @@ class BlockAverage:
     level: int
     n_eff: float
     converged: bool
+    method: str = "blocking"
 
     @property
     def rel_err(self) -> float:
@@ -102,15 +109,120 @@ class BlockAverage:
         return self.sem / abs(self.mean) if self.mean != 0 else math.inf
 
 
-def block_average(x: np.ndarray) -> BlockAverage:
-    """Mean and standard error of a stationary, correlated time series (blocking method).
+def _blocking_levels(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Flyvbjerg-Petersen blocking over the whole series.
 
-    The series is halved repeatedly by averaging neighbouring pairs (Flyvbjerg & Petersen
-    1989); the level is chosen automatically by Jonsson's (2018) chi-square test on the
-    lag-1 autocovariances, which picks the first level whose blocks are uncorrelated.  The
-    error is cross-checked with ``sqrt(var tau / n)`` from the integrated autocorrelation time
-    (:func:`integrated_time`) and the larger of the two is reported: blocking alone
-    underestimates the error of series only a few correlation times long.
+    At each level neighbouring block means are averaged in pairs; when a level has an odd
+    number of blocks its oldest block is dropped first.  Returns, per level with at least two
+    blocks, the block length ``L``, the number of blocks ``b``, the second moment
+    ``s2 = sum (B - mean_B)^2 / b`` and the lag-1 autocovariance ``gamma`` of the blocks.
+    """
+    y = np.asarray(x, dtype=float)
+    ls, bs, s2s, gs = [], [], [], []
+    length = 1
+    while y.size >= 2:
+        m = y.size
+        dev = y - y.mean()
+        ls.append(length)
+        bs.append(m)
+        s2s.append(float(dev @ dev) / m)
+        gs.append(float(dev[:-1] @ dev[1:]) / m)
+        if m % 2:
+            y = y[1:]
+        y = 0.5 * (y[0::2] + y[1::2])
+        length *= 2
+    return np.array(ls), np.array(bs, dtype=float), np.array(s2s), np.array(gs)
+
+
+def _kww_var_of_means(t_rel: float, beta: float, lengths: np.ndarray, n: int) -> np.ndarray:
+    """``Var(mean of L consecutive samples) / sigma^2`` for ``rho(t) = exp(-(t/T)^beta)``.
+
+    ``(1/L) [1 + 2 sum_{t=1}^{L-1} (1 - t/L) rho(t)]`` for each ``L`` in ``lengths``
+    (``lengths <= n``), with ``T = t_rel`` in samples.
+    """
+    t = np.arange(1, n, dtype=float)
+    with np.errstate(over="ignore", under="ignore"):
+        rho = np.exp(-((t / t_rel) ** beta))
+    a = np.concatenate(([0.0], np.cumsum(rho)))
+    b = np.concatenate(([0.0], np.cumsum(t * rho)))
+    lengths = np.asarray(lengths, dtype=int)
+    lf = lengths.astype(float)
+    v = (1.0 + 2.0 * a[lengths - 1] - 2.0 * b[lengths - 1] / lf) / lf
+    return np.maximum(v, 1e-300)
+
+
+def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
+               integrated: float) -> tuple[float, float]:
+    """Standard error from a correlation model fitted to the blocking curve.
+
+    For a stationary series with autocovariance ``c(t) = sigma^2 rho(t)`` the blocking
+    estimate at block length ``L`` (``b`` blocks, ``m = b L`` samples) has the exact
+    expectation ``E[s2_L / (b - 1)] = [Var(B_L) - Var(mean_m)] / (b - 1)`` -- below the
+    target ``Var(mean_n)`` by about ``tau_int (b + 1) / (2 n)`` relative, which is what makes
+    plain blocking too small for series only a few correlation times long.  The model
+    ``rho(t) = exp(-(t/T)^beta)`` (``0.3 <= beta <= 2``: stretched to compressed exponential;
+    ``beta = 1`` is AR(1)) is fitted to the observed curve by weighted least squares in
+    ``log`` (weights ``(b - 1)/2``, the inverse variance of ``log s2_L``), with ``T <= n / 4``
+    (longer correlations cannot be resolved), and the error is the model's ``Var(mean_n)``.
+
+    Returns ``(sem, tau_int)`` with ``tau_int = n sem^2 / sigma^2`` in samples.
+    """
+    from scipy.optimize import least_squares
+
+    n = x.size
+    keep = bs >= 2
+    ls, bs, s2 = ls[keep], bs[keep], s2[keep]
+    v_obs = s2 / (bs - 1.0)  # sum (B - mean_B)^2 / (b (b - 1)): the blocking estimate
+    ok = v_obs > 0
+    ls, bs, v_obs = ls[ok], bs[ok], v_obs[ok]
+    ms = (ls * bs).astype(int)
+    w = np.sqrt((bs - 1.0) / 2.0)
+    var0 = float(x.var(ddof=1))
+    t_max = max(n / 4.0, 1.0)
+    free_beta = ls.size >= 5
+
+    def model(p: np.ndarray) -> np.ndarray:
+        lsig2, lt = p[0], p[1]
+        beta = p[2] if free_beta else 1.0
+        vl = _kww_var_of_means(math.exp(lt), beta, ls, n)
+        vm = _kww_var_of_means(math.exp(lt), beta, ms, n)
+        return math.exp(lsig2) * np.maximum(vl - vm, 1e-300) / (bs - 1.0)
+
+    def resid(p: np.ndarray) -> np.ndarray:
+        return w * (np.log(v_obs) - np.log(model(p)))
+
+    lo = [-np.inf, math.log(1e-2)] + ([0.3] if free_beta else [])
+    hi = [np.inf, math.log(t_max)] + ([2.0] if free_beta else [])
+    best = None
+    for t0 in (max(0.5 * integrated, 0.05), 0.2 * t_max):
+        t0 = min(max(t0, 1.1e-2), 0.99 * t_max)
+        p0 = [math.log(var0), math.log(t0)] + ([1.0] if free_beta else [])
+        fit = least_squares(resid, p0, bounds=(lo, hi))
+        if best is None or fit.cost < best.cost:
+            best = fit
+    p = best.x
+    beta = p[2] if free_beta else 1.0
+    sig2 = math.exp(p[0])
+    vn = float(_kww_var_of_means(math.exp(p[1]), beta, np.array([n]), n)[0])
+    sem2 = sig2 * vn
+    return math.sqrt(sem2), n * sem2 / var0 if var0 > 0 else 1.0
+
+
+def block_average(x: np.ndarray) -> BlockAverage:
+    """Mean and standard error of a stationary, correlated time series.
+
+    Two estimates from the blocking curve (Flyvbjerg & Petersen 1989: the series halved
+    repeatedly by averaging neighbouring pairs):
+
+    * long series: the plateau, at the level chosen by Jonsson's (2018) chi-square test on
+      the lag-1 autocovariances, cross-checked with Sokal's windowed integrated time
+      (:func:`integrated_time`; the larger is kept) -- model-free, used when the plateau is
+      established and the series exceeds 50 integrated times (``converged``);
+    * short series: the fit of the expected blocking curve of a stretched/compressed
+      exponential correlation (:func:`_model_sem`).  Plain blocking is biased low there by
+      about ``tau_int (b + 1) / (2 n)`` at a level with ``b`` blocks: with the 5-10
+      correlation times of a 2-strain DEM average, by 1.4-2x in p and tau
+      (``validation/dem_error_bars.py``, replicas against reported errors).
 
     Parameters
     ----------
@@ -126,34 +238,21 @@ def block_average(x: np.ndarray) -> BlockAverage:
     x = np.asarray(x, dtype=float).ravel()
     n0 = x.size
     if n0 == 0:
-        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False)
+        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False, "naive")
     mean = float(x.mean())
-    if n0 < 4:
+    if n0 < 8:
         sem = float(x.std(ddof=1) / math.sqrt(n0)) if n0 > 1 else math.nan
-        return BlockAverage(mean, sem, n0, 0, float(n0), False)
-    # truncate to a power of two (drop the oldest samples)
-    d = int(math.floor(math.log2(n0)))
-    n = 2**d
-    y = x[n0 - n:].copy()
-    s2 = np.zeros(d)
-    gam = np.zeros(d)
-    nk = np.zeros(d)
-    for k in range(d):
-        m = y.size
-        nk[k] = m
-        mu_k = y.mean()
-        dev = y - mu_k
-        s2[k] = dev @ dev / m
-        gam[k] = (dev[:-1] @ dev[1:]) / m if m > 1 else 0.0
-        y = 0.5 * (y[0::2] + y[1::2])
+        return BlockAverage(mean, sem, n0, 0, float(n0), False, "naive")
     var0 = float(x.var(ddof=1))
-    if var0 == 0.0 or not np.all(np.isfinite(s2)):
-        return BlockAverage(mean, 0.0, n0, 0, float(n0), True)
-    # Jonsson's test statistic M_k = sum_{j >= k} n_j (gamma_j / s_j^2)^2, compared with the
-    # 99 % chi-square quantiles as in his reference implementation (q[k] with k + 1 degrees of
-    # freedom); the first level that passes has uncorrelated blocks.
+    if var0 == 0.0 or not math.isfinite(var0):
+        return BlockAverage(mean, 0.0 if var0 == 0.0 else math.nan, n0, 0, float(n0),
+                            var0 == 0.0, "blocking")
+    ls, bs, s2, gam = _blocking_levels(x)
+    d = ls.size
+    # Jonsson's test statistic M_k = sum_{j >= k} b_j (gamma_j / s_j^2)^2 against the 99 %
+    # chi-square quantiles (k + 1 degrees of freedom, as in his reference implementation)
     with np.errstate(divide="ignore", invalid="ignore"):
-        terms = nk * (gam / np.where(s2 > 0, s2, np.inf)) ** 2
+        terms = bs * (gam / np.where(s2 > 0, s2, np.inf)) ** 2
     m_stat = np.cumsum(terms[::-1])[::-1]
     q = chi2.ppf(0.99, np.arange(1, d + 1))
     level = -1
@@ -161,35 +260,31 @@ def block_average(x: np.ndarray) -> BlockAverage:
         if m_stat[k] < q[k]:
             level = k
             break
-    sem_levels = np.sqrt(s2 / np.maximum(nk - 1, 1))
-    usable = nk >= 8
+    sem_levels = np.sqrt(s2 / np.maximum(bs - 1, 1))
+    usable = bs >= 8
     converged = 0 <= level < d and bool(usable[level])
     if converged:
         # plateau check: no coarser level (with >= 8 blocks) may exceed the chosen estimate by
-        # more than twice its own uncertainty sem / sqrt(2 (n_k - 1)) -- short series whose
-        # blocks are still correlated fail here instead of reporting a too small error
+        # more than twice its own uncertainty sem / sqrt(2 (b - 1))
         for k in range(level + 1, d):
             if not usable[k]:
                 break
-            if sem_levels[k] > sem_levels[level] + 2.0 * sem_levels[k] / math.sqrt(2 * (nk[k] - 1)):
+            if sem_levels[k] > sem_levels[level] + 2.0 * sem_levels[k] / math.sqrt(2 * (bs[k] - 1)):
                 converged = False
                 break
     if not converged:
-        # conservative: the largest estimate over the levels with at least 8 blocks
-        cand = np.where(usable, sem_levels, -np.inf)
-        level = int(np.argmax(cand)) if usable.any() else 0
-    # the blocks used the last 2**d samples: scale to the full series
-    sem = float(sem_levels[level] * math.sqrt(n / n0))
-    # cross-check with the integrated autocorrelation time (Sokal's automatic window): blocking
-    # underestimates the error of short series, the windowed estimate less so; keep the larger
+        level = int(np.flatnonzero(usable)[-1]) if usable.any() else 0
+    # each level used its last b L samples: scale to the full series
+    sem_block = float(sem_levels[level] * math.sqrt(bs[level] * ls[level] / n0))
     tau = integrated_time(x)
-    sem_acf = math.sqrt(var0 * tau / n0)
-    if sem_acf > sem:
-        sem = sem_acf
-    if n0 < 50 * tau:  # too short to know the correlation time well (Sokal; emcee's rule)
-        converged = False
+    sem_block = max(sem_block, math.sqrt(var0 * tau / n0))
+    sem, tau_model = _model_sem(x, ls, bs, s2, tau)
+    converged = converged and n0 >= 50 * max(tau, tau_model)
+    if converged:  # long enough after all: the plateau, model-free
+        sem = sem_block
     n_eff = var0 / sem**2 if sem > 0 else float(n0)
-    return BlockAverage(mean, sem, n0, int(level), float(n_eff), bool(converged))
+    return BlockAverage(mean, float(sem), n0, int(level), float(n_eff), bool(converged),
+                        "blocking" if converged else "model")
 
 
 def integrated_time(x: np.ndarray, c: float = 5.0) -> float:
@@ -239,7 +334,7 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
     dm = den.mean()
     r = float(num.mean() / dm) if dm != 0 else math.nan
     lin = block_average((num - r * den) / dm) if dm != 0 else block_average(num)
-    return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged)
+    return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged, lin.method)
 
 
 # ---------------------------------------------------------------------------- homogeneity
