@@ -207,3 +207,21 @@ def test_cli_plane_shear(capsys):
                "--cells", "20", "--xi", "0"])
     out = capsys.readouterr().out
     assert rc == 0 and "homogeneous" in out
+
+
+def test_regularisation_switch_off_monotone_law():
+    # regularization=None: the closure at |gamma| itself; harmless where the layer flows
+    kw = dict(gap_hat=40.0, gamma_mean=1e-4, bond=0.0, p_hat=1e-4, n_cells=16)
+    a = solve_plane_shear_scaled(PS, regularization=None, **kw)
+    b = solve_plane_shear_scaled(PS, regularization=1e-3, **kw)
+    assert a.info["gamma_reg_hat"] is None
+    assert np.mean(a.s_hat) == pytest.approx(np.mean(b.s_hat), rel=1e-6)   # O(gamma_r^2)
+
+
+@pytest.mark.slow
+def test_regularisation_switch_off_banding_is_reported():
+    # without regularisation the static band has no steady rate > 0 (tau(0+) = yield > S):
+    # its rate falls towards 0 and the run must fail with ConvergenceError, not return
+    with pytest.raises(ConvergenceError) as e:
+        solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=50, regularization=None, **BAND)
+    assert "rate below the table" in str(e.value)

@@ -46,11 +46,12 @@ averages; for central weights 1/2 the sum equals M (tau'_R gamma_R - tau'_L gamm
 plus the explicit divergence of M d(tau_r^k - tau_r'^k gamma^k)/dz, and the gradient term as
 ``-DiffusionTerm((M, K xi^2))``. Negative tau' (the unstable branch) is taken as it is. At
 convergence of the iterations the flux is exactly M (tau_R - tau_L)/dz, the conservative
-discretisation of the nonlinear law; the iterations stop on the discrete residual of the step,
-stop on the size of the update (``newton_tol``) and converge quadratically (checked against a
+discretisation of the nonlinear law. The mobility change is linearised as well (convection +
+diffusion pair, see :class:`_NewtonFiPy`), so the iterations are exact Newton; they stop on the
+size of the update (``newton_tol``) and converge quadratically (checked against a
 finite-difference Jacobian of the discrete residual, which is computed independently of FiPy in
-numpy: ``info['final_residual']``). M (through phi) and, in the fixed-mean-phi mode, p are
-updated between iterations (lagged inside one linear solve). ``LinearLUSolver`` with
+numpy: ``info['final_residual']``). In the fixed-mean-phi mode p is updated between iterations
+(lagged inside one linear solve). ``LinearLUSolver`` with
 ``tolerance=1e-12`` (criterion "RHS") solves each linear system.
 
 Why the approach to the banded steady state is slow, and what the solver does about it: once the
