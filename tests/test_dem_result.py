@@ -93,6 +93,31 @@ def test_ratio_average_delta_method():
     assert r.sem == pytest.approx(0.01 / 2 / math.sqrt(4000), rel=0.15)
 
 
+def ar2(n: int, r: float, theta: float, rng: np.random.Generator) -> np.ndarray:
+    """Damped-oscillation AR(2): autocorrelation r^t cos(theta t + phase), with negative lobes."""
+    a1, a2 = 2 * r * math.cos(theta), -r * r
+    e = rng.normal(size=n + 500)
+    x = np.zeros(n + 500)
+    for i in range(2, n + 500):
+        x[i] = a1 * x[i - 1] + a2 * x[i - 2] + e[i]
+    return x[500:]
+
+
+def test_ratio_average_anticorrelated_short_series():
+    # the linearised ratio of the DEM stresses is anticorrelated at intermediate lags; the
+    # error of a ratio whose numerator noise is a damped oscillation (AR(2)) must be right
+    # on average to 25 % against the scatter of 150 replicas (~6 % uncertainty)
+    rng = np.random.default_rng(3)
+    means, sems = [], []
+    for _ in range(150):
+        den = 2.0 + 0.1 * ar2(300, 0.9, 0.25, rng)
+        num = 0.5 * den + 0.01 * ar2(300, 0.9, 0.25, rng)
+        b = ratio_average(num, den)
+        means.append(b.mean)
+        sems.append(b.sem)
+    assert np.mean(sems) == pytest.approx(np.std(means, ddof=1), rel=0.25)
+
+
 def test_homogeneity_flags_a_band():
     nb, n = 6, 200
     z = (np.arange(nb) + 0.5) / nb

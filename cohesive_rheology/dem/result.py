@@ -134,8 +134,10 @@ def _blocking_levels(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
     return np.array(ls), np.array(bs, dtype=float), np.array(s2s), np.array(gs)
 
 
-def _kww_var_of_means(t_rel: float, beta: float, lengths: np.ndarray, n: int) -> np.ndarray:
-    """``Var(mean of L consecutive samples) / sigma^2`` for ``rho(t) = exp(-(t/T)^beta)``.
+def _kww_var_of_means(t_rel: float, beta: float, lengths: np.ndarray, n: int,
+                      omega: float = 0.0) -> np.ndarray:
+    """``Var(mean of L consecutive samples) / sigma^2`` for
+    ``rho(t) = exp(-(t/T)^beta) cos(omega t / T)``.
 
     ``(1/L) [1 + 2 sum_{t=1}^{L-1} (1 - t/L) rho(t)]`` for each ``L`` in ``lengths``
     (``lengths <= n``), with ``T = t_rel`` in samples.
@@ -143,6 +145,8 @@ def _kww_var_of_means(t_rel: float, beta: float, lengths: np.ndarray, n: int) ->
     t = np.arange(1, n, dtype=float)
     with np.errstate(over="ignore", under="ignore"):
         rho = np.exp(-((t / t_rel) ** beta))
+        if omega:
+            rho = rho * np.cos(omega * t / t_rel)
     a = np.concatenate(([0.0], np.cumsum(rho)))
     b = np.concatenate(([0.0], np.cumsum(t * rho)))
     lengths = np.asarray(lengths, dtype=int)
@@ -152,7 +156,7 @@ def _kww_var_of_means(t_rel: float, beta: float, lengths: np.ndarray, n: int) ->
 
 
 def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
-               integrated: float) -> tuple[float, float]:
+               integrated: float, oscillating: bool = False) -> tuple[float, float]:
     """Standard error from a correlation model fitted to the blocking curve.
 
     For a stationary series with autocovariance ``c(t) = sigma^2 rho(t)`` the blocking
@@ -164,6 +168,8 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
     ``beta = 1`` is AR(1)) is fitted to the observed curve by weighted least squares in
     ``log`` (weights ``(b - 1)/2``, the inverse variance of ``log s2_L``), with ``T <= n / 4``
     (longer correlations cannot be resolved), and the error is the model's ``Var(mean_n)``.
+    With ``oscillating`` the model has a factor ``cos(omega t / T)`` (``0 <= omega <= 3``)
+    for series with an anticorrelated lobe, such as the linearised stress ratio.
 
     Returns ``(sem, tau_int)`` with ``tau_int = n sem^2 / sigma^2`` in samples.
     """
@@ -180,35 +186,41 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
     var0 = float(x.var(ddof=1))
     t_max = max(n / 4.0, 1.0)
     free_beta = ls.size >= 5
+    osc = oscillating and ls.size >= 6
+
+    def shape(p: np.ndarray) -> tuple[float, float, float]:
+        return (math.exp(p[1]), p[2] if free_beta else 1.0,
+                p[-1] if osc else 0.0)
 
     def model(p: np.ndarray) -> np.ndarray:
-        lsig2, lt = p[0], p[1]
-        beta = p[2] if free_beta else 1.0
-        vl = _kww_var_of_means(math.exp(lt), beta, ls, n)
-        vm = _kww_var_of_means(math.exp(lt), beta, ms, n)
-        return math.exp(lsig2) * np.maximum(vl - vm, 1e-300) / (bs - 1.0)
+        t_rel, beta, om = shape(p)
+        vl = _kww_var_of_means(t_rel, beta, ls, n, om)
+        vm = _kww_var_of_means(t_rel, beta, ms, n, om)
+        return math.exp(p[0]) * np.maximum(vl - vm, 1e-300) / (bs - 1.0)
 
     def resid(p: np.ndarray) -> np.ndarray:
         return w * (np.log(v_obs) - np.log(model(p)))
 
-    lo = [-np.inf, math.log(1e-2)] + ([0.3] if free_beta else [])
-    hi = [np.inf, math.log(t_max)] + ([2.0] if free_beta else [])
+    lo = [-np.inf, math.log(1e-2)] + ([0.3] if free_beta else []) + ([0.0] if osc else [])
+    hi = [np.inf, math.log(t_max)] + ([2.0] if free_beta else []) + ([3.0] if osc else [])
     best = None
     for t0 in (max(0.5 * integrated, 0.05), 0.2 * t_max):
         t0 = min(max(t0, 1.1e-2), 0.99 * t_max)
-        p0 = [math.log(var0), math.log(t0)] + ([1.0] if free_beta else [])
-        fit = least_squares(resid, p0, bounds=(lo, hi))
-        if best is None or fit.cost < best.cost:
-            best = fit
+        for om0 in ((0.0, 1.0) if osc else (None,)):
+            p0 = ([math.log(var0), math.log(t0)] + ([1.0] if free_beta else [])
+                  + ([om0] if osc else []))
+            fit = least_squares(resid, p0, bounds=(lo, hi))
+            if best is None or fit.cost < best.cost:
+                best = fit
     p = best.x
-    beta = p[2] if free_beta else 1.0
+    t_rel, beta, om = shape(p)
     sig2 = math.exp(p[0])
-    vn = float(_kww_var_of_means(math.exp(p[1]), beta, np.array([n]), n)[0])
+    vn = float(_kww_var_of_means(t_rel, beta, np.array([n]), n, om)[0])
     sem2 = sig2 * vn
     return math.sqrt(sem2), n * sem2 / var0 if var0 > 0 else 1.0
 
 
-def block_average(x: np.ndarray) -> BlockAverage:
+def block_average(x: np.ndarray, *, oscillating: bool = False) -> BlockAverage:
     """Mean and standard error of a stationary, correlated time series.
 
     Two estimates from the blocking curve (Flyvbjerg & Petersen 1989: the series halved
@@ -228,6 +240,10 @@ def block_average(x: np.ndarray) -> BlockAverage:
     ----------
     x : array_like, shape (n,)
         Equally spaced samples after the transient.
+    oscillating : bool
+        Let the correlation model of short series have an anticorrelated lobe
+        (``cos(omega t / T)`` factor); :func:`ratio_average` sets it for the linearised
+        ratio, whose autocorrelation dips to about -0.1 near 0.2 strain in the DEM.
 
     Returns
     -------
@@ -278,7 +294,7 @@ def block_average(x: np.ndarray) -> BlockAverage:
     sem_block = float(sem_levels[level] * math.sqrt(bs[level] * ls[level] / n0))
     tau = integrated_time(x)
     sem_block = max(sem_block, math.sqrt(var0 * tau / n0))
-    sem, tau_model = _model_sem(x, ls, bs, s2, tau)
+    sem, tau_model = _model_sem(x, ls, bs, s2, tau, oscillating)
     converged = converged and n0 >= 50 * max(tau, tau_model)
     if converged:  # long enough after all: the plateau, model-free
         sem = sem_block
@@ -318,7 +334,10 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
     """Ratio of means ``<num>/<den>`` with its standard error (delta method plus blocking).
 
     The error is that of the linearised series ``(num - r den) / <den>``, which carries the
-    covariance of numerator and denominator and their time correlation.
+    covariance of numerator and denominator and their time correlation; for short series its
+    correlation model may have an anticorrelated lobe (``oscillating`` in
+    :func:`block_average`): the DEM's stress ratio relaxes faster than p and tau and
+    overshoots.
 
     Parameters
     ----------
@@ -333,7 +352,8 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
         return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False)
     dm = den.mean()
     r = float(num.mean() / dm) if dm != 0 else math.nan
-    lin = block_average((num - r * den) / dm) if dm != 0 else block_average(num)
+    lin = (block_average((num - r * den) / dm, oscillating=True) if dm != 0
+           else block_average(num))
     return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged, lin.method)
 
 
