@@ -374,19 +374,11 @@ def profile(steps: int) -> list[dict]:
                 nc += 1 if r2 < d2 else 0
         return s, nin, nc
 
-    def best(fn, reps, rounds=5):
-        b = 1e30
-        for _ in range(rounds):
-            t0 = time.process_time()
-            for _ in range(reps):
-                fn()
-            b = min(b, (time.process_time() - t0) / reps)
-        return b
-
     rows = []
     us = 1e6
     print(f"profile of the built-in engine after {steps} shear steps of each reference scene "
-          f"(CPU time per step, best of 5; load average {os.getloadavg()[0]:.2f})")
+          f"(CPU time per step, parts interleaved, best of 7; load average "
+          f"{os.getloadavg()[0]:.2f})")
     for label, kw in (("none", {}), ("vdw", dict(cohesion="vdw", bond=5e-4))):
         sc = Scene(**REFERENCE, **kw)
         prm = kernel_params(sc)
@@ -408,12 +400,11 @@ def profile(steps: int) -> list[dict]:
             advance(s, prm, sc.dt, nstep, np.zeros(K.N_ACC), 4)
             box["rebuilds"] = s.rebuilds - st.rebuilds
 
-        t_step = best(whole, 1, 3) / nstep
-        every = nstep / max(box["rebuilds"], 1)
         # force loop on the frozen configuration: full, without history update, vdW off
         f = np.zeros_like(st.force)
         t = np.zeros_like(st.torque)
         a = np.zeros(K.N_ACC)
+        h0 = st.hist.copy()
 
         def forces(p, upd, do_acc):
             def go():
@@ -421,18 +412,10 @@ def profile(steps: int) -> list[dict]:
                                  st.sf[1], st.gdot, p, sc.dt, upd, f, t, a, do_acc)
             return go
 
-        h0 = st.hist.copy()
-        t_f = best(forces(prm, True, False), 200)
-        t_fa = best(forces(prm, True, True), 200)
-        t_fr = best(forces(prm, False, False), 200)
-        st.hist[:] = h0
         prm_off = prm.copy()
         prm_off[K.P_COH] = K.COH_NONE
-        t_foff = best(forces(prm_off, True, False), 200)
-        st.hist[:] = h0
         rc2 = sc.r_cut**2
         d2 = sc.diameter**2
-        t_tr = best(lambda: traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2), 200)
         _, nin, nc = traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2)
         m = st.n_pairs
         # list build (with and without carrying the history over)
@@ -447,8 +430,6 @@ def profile(steps: int) -> list[dict]:
                                       sc_["nb_start"], sc_["nb_j"], sc_["nb_hist"])
             return go
 
-        t_b = best(build(st.nl_start), 20)
-        t_b0 = best(build(empty_start), 20)
         # integration + LE shift/wrap: the time loop with an empty pair list, no rebuild
         def integ():
             s = fresh()
@@ -456,12 +437,32 @@ def profile(steps: int) -> list[dict]:
             s.skin = 1e9
             advance(s, prm, sc.dt, nstep, np.zeros(K.N_ACC), 4)
 
-        t_int = best(integ, 1, 3) / nstep
         # sampling: one obs.sample per sample interval of the benchmark's run()
         nb = obs.n_profile_bins(sc.box_length)
         acc1 = np.zeros(K.N_ACC)
         acc1[18] = 1.0
-        t_s = best(lambda: obs.sample(st, acc1, nb), 50)
+        # every part timed in turn within each round (interleaved), best of the rounds: a
+        # shared machine's load then biases no part against another
+        parts = {
+            "step": (whole, 1, nstep), "f": (forces(prm, True, False), 100, 1),
+            "fa": (forces(prm, True, True), 100, 1), "fr": (forces(prm, False, False), 100, 1),
+            "foff": (forces(prm_off, True, False), 100, 1),
+            "tr": (lambda: traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2), 100, 1),
+            "b": (build(st.nl_start), 10, 1), "b0": (build(empty_start), 10, 1),
+            "int": (integ, 1, nstep), "s": (lambda: obs.sample(st, acc1, nb), 20, 1),
+        }
+        tb = {k: 1e30 for k in parts}
+        for _ in range(7):
+            for k, (fn, reps, per) in parts.items():
+                st.hist[:] = h0
+                t0 = time.process_time()
+                for _ in range(reps):
+                    fn()
+                tb[k] = min(tb[k], (time.process_time() - t0) / reps / per)
+        st.hist[:] = h0
+        every = nstep / max(box["rebuilds"], 1)
+        t_step, t_f, t_fa, t_fr, t_foff = tb["step"], tb["f"], tb["fa"], tb["fr"], tb["foff"]
+        t_tr, t_b, t_b0, t_int, t_s = tb["tr"], tb["b"], tb["b0"], tb["int"], tb["s"]
         sample_every = int(min(2000, max(50, steps // 1000)))
         t_force = 0.75 * t_f + 0.25 * t_fa  # stresses accumulated every 4th step
         row = dict(
@@ -492,7 +493,8 @@ def profile(steps: int) -> list[dict]:
               f"-> {row['build_per_step_us']:.2f} us/step {pct(row['build_per_step_us'])} "
               f"(history carry-over {row['build_history_carry_us']:.0f} us of it)")
         print(f"  integration + LE shift/wrap    {row['integration_us']:7.1f} us  {pct(row['integration_us'])}")
-        print(f"  remainder (caches, in the loop) {row['remainder_us']:6.1f} us  {pct(row['remainder_us'])}")
+        print(f"  remainder                      {row['remainder_us']:7.1f} us  {pct(row['remainder_us'])} "
+              "(the force loop inside the time loop, after the integration pass, costs more than alone)")
         print(f"  sampling in run()              {row['sampling_per_step_us']:7.2f} us/step "
               f"(one sample of {t_s * us:.0f} us every {sample_every} steps)")
     prov = _provenance()
