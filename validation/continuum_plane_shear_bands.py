@@ -12,7 +12,7 @@ and rates, interface (10-90 %) width, number of interfaces, wall time. Writes
 data/continuum_plane_shear_bands.csv (with provenance) and .npz (profiles), and
 docs/figures/continuum_plane_shear_mesh.png.
 
-Run: python validation/continuum_plane_shear_bands.py [--quick | --figure-only]
+Run: python validation/continuum_plane_shear_bands.py [--quick | --figure-only | --wide]
 """
 
 from __future__ import annotations
@@ -111,6 +111,27 @@ def main(quick: bool = False) -> None:
     print("wrote", out, "and docs/figures/continuum_plane_shear_mesh.png")
 
 
+def wide() -> None:
+    """H = 400 d, N = 400, xi = 2 d: wide enough for a flowing plateau (band >> 9 xi)."""
+    import pandas as pd
+
+    global CASE
+    CASE = {**CASE, "gap_hat": 400.0}
+    ea = equal_area_bands(PS4, CASE["p_hat"], CASE["bond"], 1e-3 * CASE["gamma_mean"], 1.6e-3)
+    row, prof = run("gradient", 400, 2.0)
+    row["gap_hat"] = 400.0
+    row["S_over_p_equal_area"] = ea["S"] / CASE["p_hat"]
+    row["gamma_high_equal_area_over_gm"] = ea["gamma_high"] / CASE["gamma_mean"]
+    meta = dict(code_version=code_version(), engine="fipy", params=PS4.name, case=CASE,
+                perturbation="half cosine 1e-2", seed=None)
+    out = ROOT / "data" / "continuum_plane_shear_bands_wide.csv"
+    with open(out, "w") as f:
+        f.write("# " + json.dumps(meta) + "\n")
+        pd.DataFrame([row]).to_csv(f, index=False)
+    print(f"equal area S/p = {ea['S'] / CASE['p_hat']:.6f}, gamma_high = "
+          f"{ea['gamma_high'] / CASE['gamma_mean']:.4f} gm; wrote {out}")
+
+
 def figure(df, profs, ea):
     import matplotlib
     matplotlib.use("Agg")
@@ -180,5 +201,7 @@ def figure_from_files():
 if __name__ == "__main__":
     if "--figure-only" in sys.argv:
         figure_from_files()
+    elif "--wide" in sys.argv:
+        wide()
     else:
         main(quick="--quick" in sys.argv)

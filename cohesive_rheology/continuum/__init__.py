@@ -6,9 +6,11 @@
 from ._common import ConvergenceError, NoSteadyStateError  # noqa: F401
 from .chute import ChuteResult, chute_quadrature, solve_chute  # noqa: F401
 from .plane_shear import (  # noqa: F401
-    PlaneShearResult, equal_area_bands, flow_curve, solve_plane_shear, solve_plane_shear_scaled,
+    PlaneShearResult, band_analysis, equal_area_bands, flow_curve, linear_growth_rate,
+    solve_plane_shear, solve_plane_shear_scaled,
 )
 
 __all__ = ["solve_chute", "chute_quadrature", "ChuteResult", "ConvergenceError",
            "NoSteadyStateError", "solve_plane_shear", "solve_plane_shear_scaled",
-           "PlaneShearResult", "flow_curve", "equal_area_bands"]
+           "PlaneShearResult", "flow_curve", "equal_area_bands", "band_analysis",
+           "linear_growth_rate"]

@@ -98,7 +98,8 @@ from ._common import ConvergenceError, Scales, code_version, scales
 from ._local import TabulatedLaw, _call, local_state, tau_at_pressure
 
 __all__ = ["PlaneShearResult", "solve_plane_shear", "solve_plane_shear_scaled",
-           "flow_curve", "equal_area_bands", "band_analysis"]
+           "flow_curve", "equal_area_bands", "band_analysis", "linear_growth_rate",
+           "explicit_stable_dt"]
 
 
 @dataclass
