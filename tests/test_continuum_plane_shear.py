@@ -18,10 +18,17 @@ pytest.importorskip("fipy")
 import cohesive_rheology as cr  # noqa: E402
 from cohesive_rheology import closures  # noqa: E402
 from cohesive_rheology.continuum import (  # noqa: E402
-    ConvergenceError, equal_area_bands, solve_plane_shear, solve_plane_shear_scaled,
+    ConvergenceError,
+    equal_area_bands,
+    solve_plane_shear,
+    solve_plane_shear_scaled,
 )
 from cohesive_rheology.continuum.plane_shear import (  # noqa: E402
-    _discrete_residual, _Law, _NewtonFiPy, band_analysis, linear_growth_rate,
+    _discrete_residual,
+    _Law,
+    _NewtonFiPy,
+    band_analysis,
+    linear_growth_rate,
 )
 
 PS = cr.parameter_set("hertz-vdw", mu=0.1)
@@ -225,3 +232,15 @@ def test_regularisation_switch_off_banding_is_reported():
     with pytest.raises(ConvergenceError) as e:
         solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=50, regularization=None, **BAND)
     assert "rate below the table" in str(e.value)
+
+
+def test_plane_shear_si_fixed_mean_phi():
+    # SI entry point, fixed mean volume fraction: pressure from the mass constraint, in Pa
+    d, rho, k = 1e-3, 2500.0, 1e7
+    rate = np.sqrt(k / rho) / d
+    H = 0.04
+    r = solve_plane_shear(PS, gap=H, wall_speed=1e-4 * rate * H, diameter=d, density=rho,
+                          stiffness=k, phi_mean=0.58, n_cells=16)
+    assert np.mean(r.phi) == pytest.approx(0.58, abs=1e-10)
+    p_exp = float(closures.pressure(np.array([0.58, 0.58]), np.array([1e-4, 1e-4]), 0.0, PS)[0])
+    np.testing.assert_allclose(r.pressure, p_exp * k, rtol=1e-6)

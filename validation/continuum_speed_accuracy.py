@@ -317,9 +317,9 @@ def banding_study():
 def main():
     import matplotlib
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     import sys
+
+    import matplotlib.pyplot as plt
     if "--skip-chute" in sys.argv:
         fig, ax = plt.subplots(1, 2, figsize=(9, 3.6))
     else:
