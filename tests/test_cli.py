@@ -26,14 +26,14 @@ def test_eval_prints_closure_values(capsys):
 
 
 def test_eval_missing_parameter_is_clean_error(capsys):
-    assert main(["eval", "0.58", "1e-3", "--set", "hookean-vdw", "--mu", "0.3"]) == 2
-    assert "alpha_inert" in capsys.readouterr().err
+    assert main(["eval", "0.58", "1e-3", "--set", "hertz-vdw", "--mu", "0.3"]) == 2
+    assert "phi_c" in capsys.readouterr().err
 
 
 def test_params_lists_sets(capsys):
     assert main(["params"]) == 0
     out = capsys.readouterr().out
-    assert "hertz-vdw" in out and "complete" in out and "missing alpha_inert" in out  # mu 0.3, 0.5
+    assert "hertz-vdw" in out and "complete" in out and "missing phi_c" in out  # hertz-vdw mu 0.3, 0.5
 
 
 def test_demo_model_figures(tmp_path, capsys):

@@ -61,7 +61,7 @@ def test_fast_validation_same_errors():
 
 
 def test_missing_constants_fall_back_and_raise():
-    ps = cr.parameter_set("hookean-vdw", mu=0.5)
+    ps = cr.parameter_set("hookean-vdw", mu=0.5).published()  # Table I as printed
     with pytest.raises(cr.MissingParameterError, match="alpha_inert"):
         cr.pressure(0.58, 1e-3, 0.0, ps)
     assert cr.pressure(0.63, 1e-3, 0.0, ps) > 0

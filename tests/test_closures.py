@@ -219,8 +219,8 @@ def test_check_false_skips_validation():
 
 
 def test_missing_parameter_names_value_and_how():
-    ps = cr.parameter_set("hookean-vdw", mu=0.3)
-    with pytest.raises(cr.MissingParameterError, match="alpha_inert.*illegible.*Eq. \\(9\\)"):
+    ps = cr.parameter_set("hookean-vdw", mu=0.3).published()  # Table I as printed
+    with pytest.raises(cr.MissingParameterError, match="alpha_inert.*Eq. \\(9\\).*not legible"):
         cr.pressure(0.58, 1e-3, 0.0, ps)
     with pytest.raises(cr.MissingParameterError, match="alpha_coh2"):
         cr.pressure(0.63, 1e-3, 1e-5, ps)
