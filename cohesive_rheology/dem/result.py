@@ -486,7 +486,10 @@ class ShearResult:
     code_version : str
         Package version and git describe.
     converged : bool
-        Whether the blocking analysis of p found its plateau (False: error is a rough bound).
+        Whether the error of p is model-free (blocking plateau, series > 50 integrated
+        times).  False: it comes from the correlation model fitted to the blocking curve --
+        right on average (``validation/dem_error_bars.py``) but itself uncertain by about
+        ``1/sqrt(n_eff)``; z-scores of such runs have heavier tails than a Gaussian.
     extra : dict
         Engine-specific details (rebuild counts, preparation time, LAMMPS version, ...).
     """
