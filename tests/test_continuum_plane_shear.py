@@ -166,14 +166,28 @@ def test_local_model_interface_follows_the_mesh():
 
 @pytest.mark.slow
 def test_gradient_model_band_converges_under_refinement():
-    # Richardson: successive differences of the flowing-band width shrink at least first order
+    # xi = 2 d, N = 50, 100, 200. Measured (docs/continuum.md): flowing width 40.109, 40.081,
+    # 40.080 d; max|u - u_800|/U 4.3e-4, 9.2e-5, 2.0e-5 (order ~2.2). Require: successive width
+    # differences shrink at least 4x (second order), |w_200 - w_100| < 0.01 d, the velocity
+    # profile converges at order >= 1.5 (against N = 200), S to 1e-5 between 100 and 200.
     rs = [solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=n, **BAND) for n in (50, 100, 200)]
     w = np.array([r.bands["width_high"] for r in rs])
     s = np.array([np.mean(r.s_hat) for r in rs])
     d1, d2 = abs(w[1] - w[0]), abs(w[2] - w[1])
-    assert d2 < 0.5 * d1
-    assert abs(s[2] - s[1]) < 0.5 * abs(s[1] - s[0]) + 1e-12 * s[2]
+    assert d2 < 0.25 * d1 and d2 < 0.01
+    assert abs(s[2] / s[1] - 1.0) < 1e-5
     assert all(r.bands["n_interfaces"] == 1 for r in rs)
+    H, U = BAND["gap_hat"], BAND["gamma_mean"] * BAND["gap_hat"]
+
+    def faces(r):
+        n = r.gamma_hat.size
+        return np.linspace(0, H, n + 1), np.concatenate([[0.0], np.cumsum(r.gamma_hat * H / n)])
+
+    zr, ur = faces(rs[2])
+    e = [np.max(np.abs(np.interp(zr, *faces(r)) - ur)) / U for r in rs[:2]]
+    # with N = 200 as the reference the N = 100 error is underestimated by ~(1 - 2^-p):
+    # e50/e100 > 2^1.5 / (1 + ...) -- require 2^1.5 = 2.83
+    assert e[0] / e[1] > 2.83, e
 
 
 def test_band_analysis_of_a_step():
