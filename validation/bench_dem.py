@@ -205,7 +205,7 @@ def _force_loop_on_off(sc_vdw, sc_none, st) -> dict:
             "force_off_us": off * 1e6}
 
 
-def reference(steps: int, repeats: int = 2, samecfg_steps: int = 2000) -> list[dict]:
+def reference(steps: int, repeats: int = 2, samecfg_steps: int = 200) -> list[dict]:
     from cohesive_rheology.dem import Scene, run
     from cohesive_rheology.dem import _kernels as K
     from cohesive_rheology.dem.engine import advance, kernel_params, prepare
@@ -624,8 +624,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--n-max", type=int, default=64000)
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--repeats", type=int, default=2, help="best of this many runs")
-    ap.add_argument("--samecfg-steps", type=int, default=2000,
-                    help="steps of the same-configuration vdW on/off comparison")
+    ap.add_argument("--samecfg-steps", type=int, default=200,
+                    help="steps of the same-configuration vdW on/off comparison (a few "
+                    "collision times, so that the configuration stays the one compared)")
     args = ap.parse_args(argv)
     if args.part in ("reference", "both"):
         reference(args.steps, args.repeats, args.samecfg_steps)
