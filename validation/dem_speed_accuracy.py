@@ -1,32 +1,48 @@
 """Model no more than needed: DEM error against wall time over time step, vdW cutoff and N.
 
-Issue 3, "speed against accuracy".  One cohesive state point (Hookean + vdW, mu = 0.1,
-Bo* = 5e-4, phi = 0.60, gamma_hat = 3e-3 by default) is run with the built-in engine while
-one setting at a time is coarsened from a fine reference:
+Issue 3, "speed against accuracy".  Two state points at phi = 0.58, gamma_hat = 1e-2,
+mu = 0.1, Hookean (intermediate regime, inertial number I ~ 0.25, where a unit of strain costs
+only ~3000 time steps, so that a 1 % statistical error is affordable):
 
-* time step ``dt_fraction`` = t_c/200 (reference) ... t_c/10, and on to t_c/2 to find where it fails;
-* vdW cutoff ``s_max`` = d/4 (reference, the paper's value) down to 10 s_min;
-* particle number N = 250 ... 2000 (8000 with ``--full``; reference: the largest N).
+* ``inertial``: no cohesion;
+* ``cohesive``: van der Waals, Bo* = 2e-3 (cohesion raises p by ~15 % and Z from 2.7 to 4.5).
 
-For each run the script records p and eta with their block-averaged standard errors, the
-deviation from the reference, and the wall time, writes ``data/dem_speed_accuracy.csv`` (+ a
-JSON provenance sidecar) and ``docs/figures/dem_speed_accuracy.png``, and prints the cheapest
-setting of each kind whose deviation (with that of every finer setting) stays within the
-statistical error (3 sigma of the difference).  Every setting runs two seeds (independent
-packings), pooled.
+One setting at a time is coarsened from a fine reference:
+
+* time step ``dt_fraction`` = t_c/200 (reference) ... t_c/10, and on to t_c/2 to find where it
+  fails (both states);
+* vdW cutoff ``s_max`` = d/4 (reference, the paper's value) down to 3 s_min (cohesive state);
+* particle number N = 250 ... 8000 (reference: 8000; both states).
+
+Every run is long enough for a ~1 % standard error of p and tau (``target_rel_err``; N = 2000
+needs about 20 strains; a smaller N runs longer, the cost per point is about the same), the
+references to ~0.7 %.  Each finished point is cached (series and result) in
+``data/dem_speed_accuracy_series.npz``; a killed script resumes with the points not yet done
+(the one in flight from its engine checkpoint in ``--workdir``).  The errors are re-computed
+from the cached series with the installed estimator
+(:func:`cohesive_rheology.dem.result.result_from_samples`) whenever the script is run, so
+``--replot`` after an estimator change needs no new runs.
+
+The verdict: per sweep, the cheapest setting that, together with every finer one, deviates
+from the reference by less than 3 combined standard errors OR by less than 1 % (p and eta);
+a point whose own error stayed above 3 % (the run could not reach the target) stops it.
+The s_max and the inertial N references are pooled from two independent packings.
 
 Usage::
 
-    python validation/dem_speed_accuracy.py            # quick: N = 500, strain 5, 2 seeds (~12 min)
-    python validation/dem_speed_accuracy.py --full     # N up to 8000, strain 8 (hours)
+    python validation/dem_speed_accuracy.py             # run what is missing, write data + chart
+    python validation/dem_speed_accuracy.py --replot    # no runs: re-analyse the cache
+    python validation/dem_speed_accuracy.py --plan      # list the points and the cache state
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -36,225 +52,387 @@ import numpy as np
 
 from cohesive_rheology.dem import Scene, run
 from cohesive_rheology.dem.engine import DEMBlowUpError
-from cohesive_rheology.dem.result import code_version
+from cohesive_rheology.dem.result import code_version, result_from_samples
 
 ROOT = Path(__file__).resolve().parents[1]
+SERIES = ROOT / "data" / "dem_speed_accuracy_series.npz"
 DATA = ROOT / "data" / "dem_speed_accuracy.csv"
 META = ROOT / "data" / "dem_speed_accuracy.json"
 FIG = ROOT / "docs" / "figures" / "dem_speed_accuracy.png"
 
-
-def base_scene(n: int) -> Scene:
-    return Scene(phi=0.60, gamma_hat=3e-3, mu=0.1, contact="hookean", cohesion="vdw",
-                 bond=5e-4, n_particles=n, seed=11)
-
-
-SEEDS = (11, 12)
-NSIGMA = 3.0
-
-
-def one(sweep: str, setting: float, scene: Scene, strain: float, avg: float) -> dict:
-    """Run ``scene`` with each of :data:`SEEDS` (independent packings) and pool: the mean of
-    the seeds, its error from the block-averaged errors; the wall time is per run (mean)."""
-    t0 = time.perf_counter()
-    row = {"sweep": sweep, "setting": setting, **scene.to_dict()}
-    row["seed"] = "+".join(str(s) for s in SEEDS)
-    res = []
-    for seed in SEEDS:
-        try:
-            res.append(run(scene.replace(seed=seed), strain=strain, average_strain=avg,
-                           progress=False))
-        except DEMBlowUpError as exc:
-            row.update(failed=True, error=str(exc)[:200],
-                       wall_time=(time.perf_counter() - t0) / len(SEEDS))
-            print(f"  {sweep}={setting:g}: FAILED ({str(exc)[:90]}...)", flush=True)
-            return row
-    k = len(res)
-    pool = {}
-    for q in ("pressure", "stress_ratio"):
-        pool[q] = float(np.mean([getattr(r, q) for r in res]))
-        pool[q + "_err"] = float(math.sqrt(sum(getattr(r, q + "_err") ** 2 for r in res)) / k)
-        pool[q + "_seed_spread"] = float(np.std([getattr(r, q) for r in res], ddof=1))
-    row.update(failed=False, error="", **pool,
-               coordination=float(np.mean([r.coordination for r in res])),
-               homogeneous=all(bool(r.homogeneous) for r in res),
-               converged=all(r.converged for r in res), steps=res[0].steps,
-               wall_time=float(np.mean([r.wall_time for r in res])),
-               shear_wall_time=float(np.mean([r.extra["shear_wall_time"] for r in res])),
-               particle_steps_per_s=float(np.mean([r.particle_steps_per_s for r in res])))
-    print(f"  {sweep}={setting:g}: p={row['pressure']:.4g}±{row['pressure_err']:.2g} "
-          f"eta={row['stress_ratio']:.4f}±{row['stress_ratio_err']:.3f} "
-          f"wall/run={row['wall_time']:.1f}s", flush=True)
-    return row
+STATES = {
+    "inertial": Scene(phi=0.58, gamma_hat=1e-2, mu=0.1, contact="hookean", cohesion="none",
+                      n_particles=2000, seed=11),
+    "cohesive": Scene(phi=0.58, gamma_hat=1e-2, mu=0.1, contact="hookean", cohesion="vdw",
+                      bond=2e-3, n_particles=2000, seed=11),
+}
+TRANSIENT = 2.0  # strain discarded before averaging
+TARGET = 0.01  # relative standard error of p and tau asked of every run
+TARGET_REF = 0.007  # ... of the references
+NSIGMA = 3.0  # a deviation is significant beyond NSIGMA combined standard errors (3, not 2:
+#               each sweep makes 6-7 comparisons, 33 in all)
+TOL = {"pressure": 0.01, "stress_ratio": 0.01}  # ... and practically relevant beyond these
+UNRESOLVED = 3.0  # a point whose own error exceeds 3 x TARGET cannot be certified
+DTS = [1 / 200, 1 / 100, 1 / 50, 1 / 20, 1 / 10, 1 / 5, 1 / 3, 1 / 2]
+NS = [250, 500, 1000, 2000, 4000, 8000]
+EXTRA_REF_SEEDS = {("s_max", "cohesive"): (12,), ("n_particles", "inertial"): (12,)}
 
 
-def add_errors(rows: list[dict], ref: dict) -> None:
-    for r in rows:
-        if r.get("failed"):
-            continue
-        for q in ("pressure", "stress_ratio"):
-            d = r[q] - ref[q]
-            s = math.hypot(r[q + "_err"], ref[q + "_err"]) if r is not ref else r[q + "_err"]
-            r[q + "_dev"] = abs(d) / abs(ref[q])
-            r[q + "_dev_sigma"] = abs(d) / s if (s > 0 and r is not ref) else 0.0
-            r[q + "_stat_rel"] = r[q + "_err"] / abs(r[q])
+def smaxes() -> list[float]:
+    s_min = STATES["cohesive"].s_min
+    return [0.25, 0.1, 0.03, 0.01, 0.003, 10 * s_min, 3 * s_min]
 
 
-def cheapest(dt_rows: list[dict], sm_rows: list[dict], n_rows: list[dict]) -> dict:
-    """Per sweep, the cheapest setting that, with every finer one, keeps p and eta within
-    NSIGMA (= 3) combined standard errors of the reference (3, not 2: each sweep makes about
-    ten comparisons).  Rows are ordered fine to coarse
-    (N: the reference, the largest, last)."""
-    verdict = {}
-    for name, rr in (("dt_fraction", dt_rows), ("s_max", sm_rows), ("n_particles", n_rows[::-1])):
-        best = rr[0]["setting"]
-        for r in rr[1:]:
-            if r.get("failed") or r["pressure_dev_sigma"] > NSIGMA or r["stress_ratio_dev_sigma"] > NSIGMA:
-                break
-            best = r["setting"]
-        verdict[name] = best
-    return verdict
+def plan() -> list[tuple[str, str, float, Scene, bool]]:
+    """(sweep, state, setting, scene, is_reference) in run order (cheap sweeps first)."""
+    pts: list[tuple[str, str, float, Scene, bool]] = []
+    for st in ("inertial", "cohesive"):
+        for f in DTS:
+            pts.append(("dt_fraction", st, f, STATES[st].replace(dt_fraction=f), f == DTS[0]))
+    for s in smaxes():
+        pts.append(("s_max", "cohesive", s, STATES["cohesive"].replace(s_max=s), s == 0.25))
+    for st in ("inertial", "cohesive"):
+        for n in NS:
+            pts.append(("n_particles", st, n, STATES[st].replace(n_particles=n), n == NS[-1]))
+    # second, independent references (another packing), pooled with the first: the first
+    # s_max reference ran 2.6 % below all six coarser cut-offs (which agree with each other),
+    # the first inertial N = 8000 run 0.9-2.4 % below all smaller N
+    for (sweep, st), seeds in EXTRA_REF_SEEDS.items():
+        setting = {"s_max": 0.25, "n_particles": NS[-1]}[sweep]
+        base = STATES[st].replace(**{sweep: setting})
+        for seed in seeds:
+            pts.append((sweep, st, setting, base.replace(seed=seed), True))
+    return pts
 
 
-def load_rows(path: Path) -> list[dict]:
-    """Rows of a previous run (``--replot``), numbers converted back."""
-    out = []
-    with open(path) as fh:
-        for r in csv.DictReader(fh):
-            row: dict = {}
-            for k, v in r.items():
-                if v in ("True", "False"):
-                    row[k] = v == "True"
-                else:
-                    try:
-                        row[k] = float(v)
-                    except ValueError:
-                        row[k] = v
-            out.append(row)
+def run_params(scene: Scene, ref: bool) -> dict:
+    """Run lengths: a ~1 % error needs about 18 strains of averaging at N = 2000 (scaling as
+    1/N); the engine stops as soon as ``target_rel_err`` is reached."""
+    max_avg = min(250.0, 60.0 * 2000.0 / scene.n_particles)
+    return {"strain": TRANSIENT + 2.0, "average_strain": 2.0,
+            "target_rel_err": TARGET_REF if ref else TARGET,
+            "max_strain": TRANSIENT + max_avg}
+
+
+def key_of(scene: Scene, params: dict) -> str:
+    blob = json.dumps({"scene": scene.to_dict(), "run": params}, sort_keys=True)
+    return hashlib.sha1(blob.encode()).hexdigest()[:16]
+
+
+# ------------------------------------------------------------------------------ cache
+def load_cache() -> dict[str, dict]:
+    if not SERIES.exists():
+        return {}
+    out: dict[str, dict] = {}
+    with np.load(SERIES, allow_pickle=False) as z:
+        index = json.loads(str(z["index"]))
+        for key, rec in index.items():
+            if rec.get("failed"):
+                out[key] = rec
+            else:
+                out[key] = {**rec, "strain_series": z[key + "__strain"],
+                            "stress_series": z[key + "__stress"]}
     return out
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--full", action="store_true", help="N up to 8000 and longer runs")
-    ap.add_argument("--replot", action="store_true",
-                    help="redraw the figure and verdict from the existing CSV, no runs")
-    args = ap.parse_args(argv)
-    n0 = 1000 if args.full else 500
-    strain, avg = (8.0, 6.0) if args.full else (5.0, 4.0)
-    t_start = time.perf_counter()
-    rows: list[dict] = []
+def save_cache(cache: dict[str, dict]) -> None:
+    arrays: dict[str, np.ndarray] = {}
+    index: dict[str, dict] = {}
+    for key, rec in cache.items():
+        if not rec.get("failed"):
+            arrays[key + "__strain"] = np.asarray(rec["strain_series"], dtype=float)
+            arrays[key + "__stress"] = np.asarray(rec["stress_series"], dtype=float)
+        index[key] = {k: v for k, v in rec.items() if k not in ("strain_series", "stress_series")}
+    SERIES.parent.mkdir(parents=True, exist_ok=True)
+    tmp = SERIES.with_name(SERIES.name + ".tmp.npz")
+    np.savez_compressed(tmp, index=np.array(json.dumps(index)), **arrays)
+    os.replace(tmp, SERIES)
 
-    if args.replot:
-        rows = load_rows(DATA)
-        meta_old = json.loads(META.read_text())
-        strain, avg = meta_old["strain"], meta_old["average_strain"]
-        n0 = meta_old["base_scene"]["n_particles"]
-        dt_rows = [r for r in rows if r["sweep"] == "dt_fraction"]
-        sm_rows = [r for r in rows if r["sweep"] == "s_max"]
-        n_rows = [r for r in rows if r["sweep"] == "n_particles"]
-        ns = [int(r["setting"]) for r in n_rows]
-        wall_runs = meta_old["wall_time_s"]
-    else:
-        print(f"time step sweep (N = {n0})", flush=True)
-        dts = [1 / 200, 1 / 100, 1 / 50, 1 / 20, 1 / 10, 1 / 5, 1 / 3, 1 / 2]
-        dt_rows = [one("dt_fraction", f, base_scene(n0).replace(dt_fraction=f), strain, avg)
-                   for f in dts]
-        add_errors(dt_rows, dt_rows[0])
-        rows += dt_rows
 
-        print(f"vdW cutoff sweep (N = {n0}, dt = t_c/50)", flush=True)
-        s_min = base_scene(n0).s_min
-        smaxes = [0.25, 0.1, 0.03, 0.01, 0.003, 10 * s_min]
-        sm_rows = [one("s_max", s, base_scene(n0).replace(s_max=s), strain, avg) for s in smaxes]
-        add_errors(sm_rows, sm_rows[0])
-        rows += sm_rows
+def simulate(scene: Scene, params: dict, workdir: Path, key: str) -> dict:
+    workdir.mkdir(parents=True, exist_ok=True)
+    ck = workdir / f"{key}.npz"
+    t0 = time.perf_counter()
+    rec: dict = {"scene": scene.to_dict(), "run": params}
+    try:
+        res = run(scene, progress=False, checkpoint=ck, checkpoint_every=60.0, **params)
+    except DEMBlowUpError as exc:
+        rec.update(failed=True, error=str(exc)[:300], wall_time=time.perf_counter() - t0,
+                   code_version=code_version())
+        ck.unlink(missing_ok=True)
+        return rec
+    with np.load(ck, allow_pickle=False) as z:
+        rec["strain_series"] = np.array(z["sample_strain"], dtype=float)
+        rec["stress_series"] = np.array(z["sample_stress"], dtype=float)
+    rec.update(failed=False, error="", wall_time=res.wall_time,
+               shear_wall_time=res.extra["shear_wall_time"], steps=res.steps,
+               strain_run=res.strain, average_strain_run=res.average_strain,
+               particle_steps_per_s=res.particle_steps_per_s, code_version=res.code_version,
+               engine=res.engine, stop_reason=res.extra.get("stop_reason"),
+               homogeneous=bool(res.homogeneous), coordination=res.coordination,
+               as_run={q: getattr(res, q) for q in ("pressure", "pressure_err", "stress_ratio",
+                                                    "stress_ratio_err", "shear_stress",
+                                                    "shear_stress_err")})
+    ck.unlink(missing_ok=True)
+    return rec
 
-        ns = [250, 500, 1000, 2000] + ([4000, 8000] if args.full else [])
-        print(f"system size sweep (N = {ns})", flush=True)
-        n_rows = [one("n_particles", n, base_scene(n), strain, avg) for n in ns]
-        add_errors(n_rows, n_rows[-1])
-        rows += n_rows
-        wall_runs = time.perf_counter() - t_start
 
-    DATA.parent.mkdir(parents=True, exist_ok=True)
+# ------------------------------------------------------------------------------ analysis
+def analyse_point(rec: dict) -> dict:
+    """Averages and errors of a cached point with the installed estimator."""
+    if rec.get("failed"):
+        return {}
+    scene = Scene.from_dict(rec["scene"])
+    s = rec["strain_series"]
+    res = result_from_samples(scene, {"strain": s, "stress": rec["stress_series"]},
+                              average_strain=float(s[-1] - TRANSIENT), steps=rec["steps"],
+                              wall_time=rec["wall_time"])
+    return {"pressure": res.pressure, "pressure_err": res.pressure_err,
+            "stress_ratio": res.stress_ratio, "stress_ratio_err": res.stress_ratio_err,
+            "shear_stress": res.shear_stress, "shear_stress_err": res.shear_stress_err,
+            "converged": res.converged, "n_samples": res.n_samples}
+
+
+def build_rows(cache: dict[str, dict]) -> list[dict]:
+    rows = []
+    for sweep, st, setting, scene, ref in plan():
+        params = run_params(scene, ref)
+        key = key_of(scene, params)
+        rec = cache.get(key)
+        if rec is None:
+            continue
+        row = {"sweep": sweep, "state": st, "setting": setting, "reference": ref, "key": key,
+               **scene.to_dict(), "target_rel_err": params["target_rel_err"],
+               "failed": bool(rec.get("failed")), "error": rec.get("error", ""),
+               "wall_time": rec.get("wall_time")}
+        if not rec.get("failed"):
+            row.update(analyse_point(rec))
+            for k in ("shear_wall_time", "steps", "strain_run", "average_strain_run",
+                      "particle_steps_per_s", "stop_reason", "homogeneous", "coordination",
+                      "code_version"):
+                row[k] = rec.get(k)
+            row["pressure_err_as_run"] = rec["as_run"]["pressure_err"]
+            row["stress_ratio_err_as_run"] = rec["as_run"]["stress_ratio_err"]
+        rows.append(row)
+    for sweep in ("dt_fraction", "s_max", "n_particles"):
+        for st in STATES:
+            rr = [r for r in rows if r["sweep"] == sweep and r["state"] == st]
+            refs = [r for r in rr if r["reference"] and not r["failed"]]
+            if not refs:
+                continue
+            ref = {}  # inverse-variance pool of the reference runs (independent seeds)
+            for q in ("pressure", "stress_ratio"):
+                w = np.array([1.0 / r[q + "_err"] ** 2 for r in refs])
+                ref[q] = float(np.sum(w * [r[q] for r in refs]) / w.sum())
+                ref[q + "_err"] = float(1.0 / math.sqrt(w.sum()))
+            for r in rr:
+                if r["failed"]:
+                    continue
+                for q in ("pressure", "stress_ratio"):
+                    d = r[q] - ref[q]
+                    s = math.hypot(r[q + "_err"], ref[q + "_err"])
+                    r[q + "_dev"] = d / abs(ref[q])
+                    r[q + "_dev_sigma"] = d / s if len(refs) > 1 or not r["reference"] else 0.0
+                    r[q + "_stat_rel"] = r[q + "_err"] / abs(r[q])
+                    r[q + "_ref_pooled"] = ref[q]
+                    r[q + "_ref_pooled_err"] = ref[q + "_err"]
+    return rows
+
+
+def verdict(rows: list[dict]) -> dict:
+    """Per sweep and state: the cheapest setting that, with every finer one, deviates from the
+    reference by less than NSIGMA combined standard errors or less than TOL (relative)."""
+    out: dict = {}
+    for sweep in ("dt_fraction", "s_max", "n_particles"):
+        for st in STATES:
+            rr = [r for r in rows if r["sweep"] == sweep and r["state"] == st]
+            if not rr:
+                continue
+            # order fine -> coarse: dt ascending, s_max descending, N descending
+            rr.sort(key=lambda r: r["setting"], reverse=(sweep != "dt_fraction"))
+            if not rr[0]["reference"] or "pressure_dev" not in rr[0]:
+                continue  # reference not run yet
+            best = rr[0]["setting"]
+            why = "reference"
+            for r in rr[1:]:
+                if r["reference"]:
+                    continue
+                if r["failed"]:
+                    why = f"{r['setting']:g} fails"
+                    break
+                unresolved = [q for q in ("pressure", "stress_ratio")
+                              if r[q + "_stat_rel"] > UNRESOLVED * TARGET]
+                if unresolved:
+                    why = (f"{r['setting']:g} unresolved: " + ", ".join(
+                        f"{q} {100 * r[q + '_dev']:+.1f} % with a {100 * r[q + '_stat_rel']:.1f} %"
+                        " error" for q in unresolved))
+                    break
+                bad = [q for q in ("pressure", "stress_ratio")
+                       if abs(r[q + "_dev_sigma"]) > NSIGMA and abs(r[q + "_dev"]) > TOL[q]]
+                if bad:
+                    why = (f"{r['setting']:g} deviates: " + ", ".join(
+                        f"{q} {100 * r[q + '_dev']:+.2f} % ({r[q + '_dev_sigma']:+.1f} sigma)"
+                        for q in bad))
+                    break
+                best = r["setting"]
+                why = "all coarser settings tested pass"
+            out[f"{sweep}/{st}"] = {"cheapest_ok": best, "stops_at": why}
+    return out
+
+
+def write_outputs(rows: list[dict], cache: dict[str, dict], wall_total: float) -> dict:
     keys: list[str] = []
     for r in rows:
         for k in r:
             if k not in keys:
                 keys.append(k)
+    DATA.parent.mkdir(parents=True, exist_ok=True)
     with open(DATA, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
         w.writeheader()
         w.writerows(rows)
-
-    verdict = cheapest(dt_rows, sm_rows, n_rows)
+    v = verdict(rows)
+    versions = sorted({str(r.get("code_version")) for r in cache.values()})
     META.write_text(json.dumps({
         "script": "validation/dem_speed_accuracy.py",
-        "code_version": code_version(),
+        "code_version_runs": versions,
+        "code_version_analysis": code_version(),
         "engine": "builtin",
-        "full": args.full,
-        "strain": strain,
-        "average_strain": avg,
-        "base_scene": base_scene(n0).to_dict(),
-        "references": {"dt_fraction": 1 / 200, "s_max": 0.25, "n_particles": ns[-1]},
-        "cheapest_within_2sigma": verdict,
-        "verdict_rule": "cheapest setting that, with every finer one, keeps p and eta within 3 "
-                        "sigma of the reference (sigma: combined block-averaging errors of the "
-                        "seed-pooled means)",
-        "seeds": list(SEEDS),
-        "wall_time_s": wall_runs,
+        "states": {k: s.to_dict() for k, s in STATES.items()},
+        "transient_strain": TRANSIENT,
+        "target_rel_err": TARGET, "target_rel_err_reference": TARGET_REF,
+        "references": {"dt_fraction": DTS[0], "s_max": 0.25, "n_particles": NS[-1]},
+        "verdict_rule": f"cheapest setting that, with every finer one, keeps p and eta within "
+                        f"{NSIGMA} combined standard errors of the reference or within "
+                        f"{TOL['pressure']:.0%} (p) / {TOL['stress_ratio']:.0%} (eta) of it; a "
+                        f"point with its own error above {UNRESOLVED * TARGET:.0%} stops it",
+        "verdict": v,
+        "seeds": [STATES["inertial"].seed],
+        "wall_time_runs_s": float(sum(r.get("wall_time") or 0.0 for r in cache.values())),
+        "wall_time_this_invocation_s": wall_total,
         "machine": platform.platform(),
         "python": sys.version.split()[0],
+        "nice": "runs under nice -n 10 on a shared 2-core machine: wall times include contention",
     }, indent=2))
+    return v
 
+
+def plot(rows: list[dict], v: dict) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import matplotlib.ticker
 
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
-    for ax, (name, rr, label) in zip(axes, (
-            ("dt_fraction", dt_rows, lambda s: f"t_c/{1 / s:.0f}"),
-            ("s_max", sm_rows, lambda s: f"{s:.3g} d"),
-            ("n_particles", n_rows, lambda s: f"N={s:g}"))):
-        good = [r for r in rr if not r.get("failed")]
-        ref = rr[0] if name != "n_particles" else rr[-1]
-        for q, c, m in (("pressure", "C0", "o"), ("stress_ratio", "C3", "s")):
-            x = [r["wall_time"] for r in good if r is not ref]
-            y = [max(r[q + "_dev"], 1e-5) for r in good if r is not ref]
-            ax.loglog(x, y, m, color=c, mfc="none", label=f"|error| of {'p' if q == 'pressure' else 'eta'}")
-            stat = [NSIGMA * math.hypot(r[q + "_err"], ref[q + "_err"]) / abs(ref[q])
-                    for r in good if r is not ref]
-            ax.loglog(x, stat, "_", color=c, ms=12, label=f"3 sigma statistical ({'p' if q == 'pressure' else 'eta'})")
+    panels = [("dt_fraction", "inertial"), ("dt_fraction", "cohesive"), ("s_max", "cohesive"),
+              ("n_particles", "inertial"), ("n_particles", "cohesive")]
+    lab = {"dt_fraction": lambda s: f"t_c/{1 / s:.0f}", "s_max": lambda s: f"{s:.2g}d",
+           "n_particles": lambda s: f"N={s:g}"}
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5))
+    for ax, (sweep, st) in zip(axes.flat, panels):
+        rr = [r for r in rows if r["sweep"] == sweep and r["state"] == st]
+        good = [r for r in rr if not r["failed"] and not r["reference"] and "pressure_dev" in r]
+        ref = [r for r in rr if r["reference"] and not r["failed"]]
+        if not good or not ref:
+            ax.set_title(f"{st}: {sweep}: not run yet", fontsize=9)
+            continue
+        for q, c, m, name, dx in (("pressure", "C0", "o", "p", 0.97), ("stress_ratio", "C3", "s", "eta", 1.03)):
+            x = np.array([r["wall_time"] for r in good]) * dx
+            y = np.array([100 * r[q + "_dev"] for r in good])
+            e = np.array([100 * math.hypot(r[q + "_err"], r[q + "_ref_pooled_err"])
+                          / abs(r[q + "_ref_pooled"]) for r in good])
+            ax.errorbar(x, y, yerr=e, fmt=m, color=c, mfc="none", capsize=2,
+                        label=f"{name} - {name}_ref (1 sigma)")
         for r in good:
-            if r is ref:
-                continue
-            ax.annotate(label(r["setting"]), (r["wall_time"], max(r["pressure_dev"], 1e-5)),
-                        fontsize=7, textcoords="offset points", xytext=(3, 3))
+            ax.annotate(lab[sweep](r["setting"]), (r["wall_time"], 100 * r["pressure_dev"]),
+                        fontsize=7, textcoords="offset points", xytext=(4, 4))
         for r in rr:
-            if r.get("failed"):
-                ax.text(0.98, 0.96, f"{label(r['setting'])}: blow-up detected (run stopped)",
-                        transform=ax.transAxes, fontsize=8, color="k", ha="right", va="top")
+            if r["failed"]:
+                ax.text(0.02, 0.04, f"{lab[sweep](r['setting'])}: blow-up detected, run stopped",
+                        transform=ax.transAxes, fontsize=8)
+        if ref:
+            ax.axvline(ref[0]["wall_time"], color="0.7", lw=0.8, ls=":")
+        ax.axhspan(-100 * TOL["pressure"], 100 * TOL["pressure"], color="0.9", zorder=0)
+        ax.axhline(0, color="k", lw=0.6)
+        ax.set_xscale("log")
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-        ax.set_xlabel("wall time per run (s)")
-        ax.set_ylabel("relative deviation from the reference")
-        ax.set_title(f"{name} (reference {label(ref['setting'])}); cheapest OK: "
-                     f"{label(verdict[name]) if verdict[name] is not None else 'none'}", fontsize=9)
-        ax.legend(fontsize=7)
-    sc = base_scene(n0)
-    fig.suptitle(f"Built-in DEM, Hookean + vdW, Bo*={sc.bond:g}, phi={sc.phi}, "
-                 f"gamma_hat={sc.gamma_hat:g}, mu={sc.mu}; strain {strain}, averaged over {avg}",
-                 fontsize=10)
+        ax.set_xlabel("wall time of the run (s)")
+        ax.set_ylabel("deviation from the reference (%)")
+        k = f"{sweep}/{st}"
+        best = v.get(k, {}).get("cheapest_ok")
+        nref = f" x{len(ref)} seeds" if len(ref) > 1 else ""
+        ax.set_title(f"{st}: {sweep} (ref {lab[sweep](ref[0]['setting'])}{nref}, dotted); "
+                     f"cheapest OK: {lab[sweep](best) if best is not None else '?'}", fontsize=9)
+        ax.legend(fontsize=7, loc="upper left")
+    ax = axes.flat[-1]
+    ax.axis("off")
+    sc = STATES["cohesive"]
+    ax.text(0.0, 0.95, "Built-in DEM, Hookean, mu = 0.1,\n"
+            f"phi = {sc.phi}, gamma_hat = {sc.gamma_hat:g};\n"
+            f"cohesive: vdW Bo* = {sc.bond:g}.\n"
+            f"Each run: transient {TRANSIENT:g} strains, then until the\n"
+            f"standard errors of p and tau are < {TARGET:.0%}\n"
+            f"(references < {TARGET_REF:.1%}).\n"
+            "Grey band: +-1 %. Bars: combined 1-sigma error.\n"
+            "Wall times on a shared 2-core machine (nice 10).", va="top", fontsize=9)
     fig.tight_layout()
     FIG.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(FIG, dpi=120)
+    fig.savefig(FIG, dpi=110)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--replot", action="store_true", help="no runs: re-analyse the cache")
+    ap.add_argument("--plan", action="store_true", help="list the points and exit")
+    ap.add_argument("--workdir", default="/tmp/dem_speed_accuracy",
+                    help="engine checkpoints of the point in flight")
+    args = ap.parse_args(argv)
+    t_start = time.perf_counter()
+    cache = load_cache()
+    pts = plan()
+    if args.plan:
+        for sweep, st, setting, scene, ref in pts:
+            k = key_of(scene, run_params(scene, ref))
+            print(f"{sweep:12s} {st:9s} {setting:10.4g} ref={ref!s:5s} {k} "
+                  f"{'cached' if k in cache else 'todo'}")
+        return 0
+    if not args.replot:
+        todo = []
+        for sweep, st, setting, scene, ref in pts:
+            params = run_params(scene, ref)
+            k = key_of(scene, params)
+            if k not in cache and k not in [t[0] for t in todo]:
+                todo.append((k, sweep, st, setting, scene, params))
+        for i, (k, sweep, st, setting, scene, params) in enumerate(todo):
+            rec = simulate(scene, params, Path(args.workdir), k)
+            cache[k] = rec
+            save_cache(cache)
+            if rec["failed"]:
+                print(f"[{i + 1}/{len(todo)}] {st} {sweep}={setting:g}: FAILED "
+                      f"({rec['error'][:100]}...)", flush=True)
+            else:
+                a = rec["as_run"]
+                print(f"[{i + 1}/{len(todo)}] {st} {sweep}={setting:g}: p={a['pressure']:.5g}"
+                      f"±{a['pressure_err']:.2g} eta={a['stress_ratio']:.4f}"
+                      f"±{a['stress_ratio_err']:.4f} strain={rec['strain_run']:.1f} "
+                      f"wall={rec['wall_time']:.0f}s", flush=True)
+    rows = build_rows(cache)
+    v = write_outputs(rows, cache, time.perf_counter() - t_start)
+    plot(rows, v)
     print(f"wrote {DATA}, {META}, {FIG}")
-    print("cheapest settings that (with all finer ones) keep p and eta within 3 sigma of the "
-          "reference:")
-    for k, v in verdict.items():
-        print(f"  {k}: {v}")
+    for r in rows:
+        if r["failed"]:
+            print(f"  {r['state']:9s} {r['sweep']:12s} {r['setting']:10.4g}  FAILED")
+            continue
+        print(f"  {r['state']:9s} {r['sweep']:12s} {r['setting']:10.4g}  "
+              f"p {100 * r.get('pressure_dev', 0):+6.2f}% ({r.get('pressure_dev_sigma', 0):+5.1f} s) "
+              f"eta {100 * r.get('stress_ratio_dev', 0):+6.2f}% ({r.get('stress_ratio_dev_sigma', 0):+5.1f} s) "
+              f"stat p {100 * r.get('pressure_stat_rel', 0):.2f}% eta {100 * r.get('stress_ratio_stat_rel', 0):.2f}% "
+              f"wall {r['wall_time']:.0f}s {r.get('particle_steps_per_s', 0):.3g} ps/s")
+    print("cheapest settings that (with every finer one) keep p and eta within "
+          f"{NSIGMA} sigma or {TOL['pressure']:.0%} of the reference:")
+    for k, val in v.items():
+        print(f"  {k}: {val['cheapest_ok']}  ({val['stops_at']})")
     return 0
 
 
