@@ -276,3 +276,33 @@ def test_neighbor_list_matches_brute_force_under_shear():
                 if dx * dx + dy * dy + dz * dz < st.r_list**2:
                     brute.add((i, j))
         assert found == brute
+
+
+def test_list_rebuild_carries_history_and_orders_rows_by_distance():
+    # A rebuild keeps each surviving pair's spring (contact history, Sec. II) and orders every
+    # row by distance (touching pairs first); pairs new to the list start without a spring.
+    sc = Scene(gamma_hat=0.05, cohesion="vdw", bond=1e-3, **BIG)
+    rng = np.random.default_rng(11)
+    L = 5.3
+    st = make_state(sc, rng.random((300, 3)) * L, box_length=L, gdot=sc.shear_rate)
+    m = st.n_pairs
+    st.hist[:m] = rng.normal(size=(m, 3))
+    old = {(i, int(st.nl_j[k])): st.hist[k].copy()
+           for i in range(st.n) for k in range(st.nl_start[i], st.nl_start[i + 1])}
+    st.pos += rng.normal(scale=0.02, size=st.pos.shape)  # small moves: most pairs survive
+    K.wrap_positions(st.pos, L, 0.0)
+    st.rebuild()
+    kept = 0
+    for i in range(st.n):
+        r2 = []
+        for k in range(st.nl_start[i], st.nl_start[i + 1]):
+            j = int(st.nl_j[k])
+            dx, dy, dz = K.min_image(*(st.pos[i] - st.pos[j]), L, st.sf[1])
+            r2.append(dx * dx + dy * dy + dz * dz)
+            if (i, j) in old:
+                np.testing.assert_array_equal(st.hist[k], old[(i, j)])
+                kept += 1
+            else:
+                assert np.all(st.hist[k] == 0.0)
+        assert all(a <= b for a, b in zip(r2, r2[1:]))
+    assert kept > 0.8 * len(old)
