@@ -5,21 +5,32 @@ Hookean, (a) no cohesion and (b) vdW at Bo* = 5e-4.  Both engines run the same f
 shear steps from the same packing, one after the other in this process, through the public
 ``run(..., engine=...)``; the figure of merit is particle-steps per second of the shear part
 (``ShearResult.particle_steps_per_s``, sampling included).  For LAMMPS the pure loop rate that
-LAMMPS itself reports ("Matom-step/s" in log.lammps) is printed too.  Targets (issue 3): ratio
-builtin / LAMMPS >= 1.0 for both scenes on one core (aim 1.5), and the built-in engine's cost
-with cohesion within 1.3x of its cost without.
+LAMMPS itself reports ("Loop time" in log.lammps) is printed too, and for both engines the rate
+per CPU second of this process (LAMMPS runs in-process on one rank), which other load on a
+shared machine disturbs less.  Then the cost of cohesion: (a) vdW scene / no-cohesion scene
+(physics included: the cohesive scene has about twice the contacts) and (b) vdW on / off on the
+same configuration (both engines from the prepared packing; the built-in engine also from the
+cohesive state after the shear steps, and its force loop alone on that frozen state).  Targets
+(issue 3): ratio builtin / LAMMPS >= 1.0 for both scenes on one core (aim 1.5), and the built-in
+engine's cost with cohesion within 1.3x of its cost without.
+
+Profile (``--part profile``): the built-in engine's time step taken apart on the state after the
+reference run (force loop, list traversal, vdW force, spring updates, list build and its
+frequency, integration with the Lees-Edwards shift and wrap, sampling), CPU time.
 
 Part 2, the speed table of issue 4: particle-steps per second for N = 1000 ... 64000 (periodic
 tilings of prepared packings at phi = 0.60), built-in engine on one core, LAMMPS on 1 and 2 MPI
 ranks, a few hundred steps each; figure of cost per particle-step against N.
 
-Outputs: ``data/bench_dem_reference.csv``, ``data/bench_dem_scaling.csv`` (with provenance:
-code version, LAMMPS version, load average, date) and ``docs/figures/dem_speed_scaling.png``.
+Outputs: ``data/bench_dem_reference.csv``, ``data/bench_dem_profile.csv``,
+``data/bench_dem_scaling.csv`` (with provenance: code version, LAMMPS version, load average,
+date) and ``docs/figures/dem_speed_scaling.png``.
 
 Usage::
 
     python validation/bench_dem.py                 # both parts
     python validation/bench_dem.py --part reference --steps 20000
+    python validation/bench_dem.py --part profile
     python validation/bench_dem.py --part scaling --n-max 64000 --scaling-steps 300
 
 The machine should be otherwise idle: the numbers are wall-clock rates.
