@@ -33,6 +33,7 @@ Usage::
     python validation/dem_speed_accuracy.py             # run what is missing, write data + chart
     python validation/dem_speed_accuracy.py --replot    # no runs: re-analyse the cache
     python validation/dem_speed_accuracy.py --plan      # list the points and the cache state
+    python validation/dem_speed_accuracy.py --throughput  # particle-steps/s over s_max
 """
 
 from __future__ import annotations
@@ -380,16 +381,49 @@ def plot(rows: list[dict], v: dict) -> None:
     fig.savefig(FIG, dpi=110)
 
 
+THROUGHPUT = ROOT / "data" / "dem_speed_accuracy_throughput.csv"
+
+
+def throughput(repeats: int = 2, strain: float = 0.6) -> list[dict]:
+    """Particle-steps per second of the cohesive state for each s_max and of both states at
+    N = 2000, t_c/50, one after the other in one process (best of ``repeats``): the wall times
+    of the sweep runs are not comparable on a shared machine, these are."""
+    rows = []
+    cases = [("cohesive", s) for s in smaxes()] + [("inertial", None)]
+    for st, sm in cases:
+        scene = STATES[st] if sm is None else STATES[st].replace(s_max=sm)
+        best = 0.0
+        for _ in range(repeats):
+            res = run(scene, strain=strain, average_strain=strain / 2, progress=False)
+            best = max(best, res.particle_steps_per_s)
+        rows.append({"state": st, "s_max": scene.s_max, "n_particles": scene.n_particles,
+                     "dt_fraction": scene.dt_fraction, "steps": res.steps,
+                     "particle_steps_per_s": best, "coordination": res.coordination,
+                     "n_pairs": res.extra.get("n_pairs"), "code_version": res.code_version})
+        print(f"  {st:9s} s_max={scene.s_max:<8.3g} {best:.3g} particle-steps/s "
+              f"(pairs in the Verlet list: {res.extra.get('n_pairs')})", flush=True)
+    with open(THROUGHPUT, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--replot", action="store_true", help="no runs: re-analyse the cache")
     ap.add_argument("--plan", action="store_true", help="list the points and exit")
+    ap.add_argument("--throughput", action="store_true",
+                    help="only measure particle-steps/s over s_max (same process, best of 2)")
     ap.add_argument("--workdir", default="/tmp/dem_speed_accuracy",
                     help="engine checkpoints of the point in flight")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     cache = load_cache()
     pts = plan()
+    if args.throughput:
+        throughput()
+        return 0
     if args.plan:
         for sweep, st, setting, scene, ref in pts:
             k = key_of(scene, run_params(scene, ref))
