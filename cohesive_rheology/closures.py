@@ -360,12 +360,13 @@ def p_inertial(phi: ArrayLike, gamma_hat: ArrayLike, phi_c: float, chi: float,
 
     .. math:: \hat p_{inert} = \frac{\alpha_{inert} \hat\gamma^2}{|\phi_c - \phi|^{\chi}}
 
-    Used for phi < phi_c; infinite at phi = phi_c. In dimensional form
+    Used for phi < phi_c; infinite at phi = phi_c (NaN there at gamma_hat = 0, a 0/0 that the
+    blend of Eq. (10) resolves to the limit). In dimensional form
     p = alpha_inert rho_s d^2 gdot^2 / |phi_c - phi|^chi, independent of the stiffness.
     """
     phi = np.asarray(phi, dtype=np.float64)
     g = np.asarray(gamma_hat, dtype=np.float64)
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):
         return alpha_inert * g * g / np.abs(phi_c - phi) ** chi
 
 
