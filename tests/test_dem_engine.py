@@ -154,3 +154,19 @@ def test_short_last_chunk_gives_finite_averages():
         r = run(sc, strain=strain, average_strain=0.05, progress=False, sample_every=7, acc_every=4)
         assert np.isfinite(r.pressure) and np.isfinite(r.pressure_err)
         assert np.all(np.isfinite(r.stress))
+
+
+def test_target_error_checks_are_sparse_and_resume_safe():
+    """The target_rel_err check runs every 10 samples early, then at 5-10 % intervals."""
+    from cohesive_rheology.dem.engine import _check_due
+
+    due = [n for n in range(1, 20001) if _check_due(n)]
+    assert due[:3] == [10, 20, 30]
+    gaps = np.diff(due)
+    assert gaps.min() >= 10
+    later = np.array(due[1:]) >= 200
+    frac = gaps[later] / np.array(due[:-1])[later]
+    assert frac.max() <= 0.10 + 1e-12 and frac.min() >= 0.05 - 1e-12
+    assert len(due) < 120  # every 10 samples would be 2000 checks
+    # a pure function of the sample count: the same answer twice (resume-safe)
+    assert due == [n for n in range(1, 20001) if _check_due(n)]

@@ -516,6 +516,23 @@ def _series(rows: list[dict[str, Any]]) -> dict[str, np.ndarray]:
     return {k: np.array([r[k] for r in rows]) for k in rows[0]}
 
 
+def _check_due(n_rows: int) -> bool:
+    """Whether the ``target_rel_err`` check runs after ``n_rows`` samples.
+
+    Every 10 samples up to 200, then every 5-10 % of the samples (the interval doubles with each
+    doubling of the series), so that the error analysis (10-25 ms per call) costs a bounded
+    fraction of a run, at the price of stopping up to 10 % (typically 4 %) later than needed.
+    A function of ``n_rows`` alone: a resumed run checks at the same samples as an uninterrupted
+    one.
+    """
+    if n_rows < 10:
+        return False
+    k = 10
+    while n_rows >= 20 * k:
+        k *= 2
+    return n_rows % k == 0
+
+
 def run_builtin(
     scene: Scene,
     strain: float,
@@ -625,7 +642,7 @@ def run_builtin(
                 _save_checkpoint(ckpt, state, rows, _meta(prep_time, wall_before + now - t_wall0,
                                                           sample_every))
                 raise RunInterrupted(f"interrupted at strain {state.strain:.4g}")
-            if target_rel_err is not None and state.strain >= strain - 1e-12 and len(rows) % 10 == 0:
+            if target_rel_err is not None and state.strain >= strain - 1e-12 and _check_due(len(rows)):
                 ser = _series(rows)
                 sel = ser["strain"] >= transient
                 pt = np.trace(ser["stress"][sel], axis1=1, axis2=2) / 3.0
