@@ -37,14 +37,15 @@ import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from .result import ShearResult
 from .scene import Scene
 
-__all__ = ["PooledQuantity", "PooledResult", "pool_replicas", "POOLED_QUANTITIES"]
+__all__ = ["POOLED_QUANTITIES", "PooledQuantity", "PooledResult", "pool_replicas", "pool_values"]
 
 #: Quantities pooled: name -> (attribute of ShearResult, attribute of its error), or for the
 #: stress diagonal the tensor index.  Units: stress in k/d (Hookean) or k (Hertz), scaled;
@@ -350,7 +351,8 @@ def pool_replicas(results: Sequence[ShearResult], *, on_bad: str = "raise") -> P
         if missing:
             raise ValueError(f"results[{i}] is not a ShearResult: missing {missing}")
         if not isinstance(r.scene, Scene):
-            raise ValueError(f"results[{i}].scene must be a Scene, got {type(r.scene).__name__}")
+            raise ValueError(  # noqa: TRY004 -- the project reports bad inputs as ValueError
+                f"results[{i}].scene must be a Scene, got {type(r.scene).__name__}")
     ref = results[0]
     for i, r in enumerate(results[1:], start=1):
         diff = _scene_difference(ref.scene, r.scene)
