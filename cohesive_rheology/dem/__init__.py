@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from .result import BlockAverage, ShearResult, block_average, ratio_average, result_from_samples
+from .replicas import PooledResult, pool_replicas
 from .scene import Scene, check_run_lengths
 
 __all__ = [
@@ -26,6 +27,8 @@ __all__ = [
     "ratio_average",
     "result_from_samples",
     "BlockAverage",
+    "pool_replicas",
+    "PooledResult",
     "ENGINES",
 ]
 
