@@ -192,11 +192,13 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
         return (math.exp(p[1]), p[2] if free_beta else 1.0,
                 p[-1] if osc else 0.0)
 
+    lm = np.concatenate((ls, ms))  # both length sets in one pass over the correlation sums
+    nl = ls.size
+
     def model(p: np.ndarray) -> np.ndarray:
         t_rel, beta, om = shape(p)
-        vl = _kww_var_of_means(t_rel, beta, ls, n, om)
-        vm = _kww_var_of_means(t_rel, beta, ms, n, om)
-        return math.exp(p[0]) * np.maximum(vl - vm, 1e-300) / (bs - 1.0)
+        v = _kww_var_of_means(t_rel, beta, lm, n, om)
+        return math.exp(p[0]) * np.maximum(v[:nl] - v[nl:], 1e-300) / (bs - 1.0)
 
     def resid(p: np.ndarray) -> np.ndarray:
         return w * (np.log(v_obs) - np.log(model(p)))
