@@ -593,6 +593,15 @@ def _avg(samples: Mapping[str, np.ndarray], key: str, sel: np.ndarray) -> BlockA
     return block_average(np.asarray(samples[key], dtype=float)[sel])
 
 
+def _mean(samples: Mapping[str, np.ndarray], key: str, sel: np.ndarray) -> float:
+    """Mean of a sampled series after the transient (nan if missing or empty): the value of
+    ``_avg(...).mean`` without the error analysis, for quantities reported without an error."""
+    if key not in samples or samples[key] is None:
+        return math.nan
+    x = np.asarray(samples[key], dtype=float)[sel].ravel()
+    return float(x.mean()) if x.size else math.nan
+
+
 def result_from_samples(
     scene: Scene,
     samples: Mapping[str, np.ndarray],
@@ -681,11 +690,11 @@ def result_from_samples(
         stress_err=err_t,
         coordination=z.mean,
         coordination_err=z.sem,
-        z2=_avg(samples, "z2", sel).mean,
-        z_ext=_avg(samples, "z_ext", sel).mean,
-        z_com=_avg(samples, "z_com", sel).mean,
-        mean_overlap=_avg(samples, "overlap", sel).mean,
-        granular_temperature=_avg(samples, "temperature", sel).mean,
+        z2=_mean(samples, "z2", sel),
+        z_ext=_mean(samples, "z_ext", sel),
+        z_com=_mean(samples, "z_com", sel),
+        mean_overlap=_mean(samples, "overlap", sel),
+        granular_temperature=_mean(samples, "temperature", sel),
         inertial_number=scene.gamma_hat / math.sqrt(p) if p > 0 else math.inf,
         homogeneous=homog,
         homogeneity_velocity=hv,
