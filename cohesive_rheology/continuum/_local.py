@@ -117,6 +117,12 @@ def local_state(p: np.ndarray, gamma: np.ndarray, bond: float, params: Parameter
     return LocalState(phi, tau, dtau, eta, dphi_dg * g / ge)
 
 
+def _p_floor(g, bond, params):
+    """Smallest pressure reachable on the monotone branch of Eq. (10) at rate g."""
+    phi_lo = (params.phi_a + 1e-9) if bond > 0 else 1e-3
+    return _call(closures.pressure, phi_lo, g, bond, params, check=False)
+
+
 def _tau_plain(p, g, bond, params):
     phi = _call(closures.volume_fraction, p, g, bond, params, check=False)
     return _call(closures.stress_ratio, phi, g, bond, params, check=False) * p

@@ -45,7 +45,7 @@ import numpy as np
 from .. import closures
 from ..parameters import ParameterSet
 from ._common import ConvergenceError, NoSteadyStateError, Scales, code_version, scales
-from ._local import _call, local_state, tau_at_pressure
+from ._local import _call, _p_floor, local_state, tau_at_pressure
 
 __all__ = ["ChuteResult", "solve_chute", "chute_quadrature", "bagnold_velocity",
            "bagnold_parameter_set", "yield_plug_depth"]
@@ -159,12 +159,6 @@ def _check_inputs(theta_deg, depth, diameter, gravity, bond, n_cells):
     if n != n_cells or n < 4:
         raise ValueError(f"n_cells must be an integer >= 4, got {n_cells!r}")
     return th, h, g, b, n
-
-
-def _p_floor(g, bond, params):
-    """Smallest pressure reachable on the monotone branch of Eq. (10) at rate g."""
-    phi_lo = (params.phi_a + 1e-9) if bond > 0 else 1e-3
-    return _call(closures.pressure, phi_lo, g, bond, params, check=False)
 
 
 def _first_root(p: float, tan_t: float, bond: float, params: ParameterSet, g_reg, g_lo, g_hi,

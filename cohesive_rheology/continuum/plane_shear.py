@@ -95,7 +95,7 @@ import numpy as np
 from .. import closures
 from ..parameters import ParameterSet
 from ._common import ConvergenceError, Scales, code_version, scales
-from ._local import TabulatedLaw, _call, local_state, tau_at_pressure
+from ._local import TabulatedLaw, _call, _p_floor, local_state, tau_at_pressure
 
 __all__ = ["PlaneShearResult", "solve_plane_shear", "solve_plane_shear_scaled",
            "flow_curve", "equal_area_bands", "band_analysis", "linear_growth_rate",
@@ -188,8 +188,7 @@ def flow_curve(params: ParameterSet, gamma_hat: np.ndarray, bond: float, *,
         tau = _call(closures.shear_stress, phi, g, bond, params, check=False)
         p = _call(closures.pressure, phi, g, bond, params, check=False)
         return np.asarray(tau), np.asarray(p)
-    phi_lo = (params.phi_a + 1e-9) if bond > 0 else 1e-3
-    ok = (_call(closures.pressure, phi_lo, g, bond, params, check=False) < p_hat) & (
+    ok = (_p_floor(g, bond, params) < p_hat) & (
         _call(closures.pressure, closures.PHI_MAX - 1e-9, g, bond, params, check=False) > p_hat)
     tau = np.full(g.shape, np.nan)
     ph = np.full(g.shape, np.nan)
@@ -421,11 +420,9 @@ class _Law:
 
         if P not in self._cap:
             params, bond = self.params, self.bond
-            phi_lo = (params.phi_a + 1e-9) if bond > 0 else 1e-3
 
             def f(lg):
-                return float(_call(closures.pressure, phi_lo, math.exp(lg), bond, params,
-                                   check=False)) - P
+                return float(_p_floor(math.exp(lg), bond, params)) - P
             lo, hi = math.log(self.gm) - 30, math.log(self.gm) + 30
             self._cap.clear()
             self._cap[P] = 0.999 * math.exp(brentq(f, lo, hi, xtol=1e-12)) if f(hi) > 0 \
