@@ -46,6 +46,18 @@ def _check_real(name: str, value: Any) -> float:
     return value
 
 
+def _check_int(name: str, value: Any, what: str) -> int:
+    """``value`` as a Python int (numpy integers accepted, bools refused); ValueError
+    "``name`` must be ``what``" otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        import numpy as np
+
+        if not isinstance(value, np.integer):
+            raise ValueError(f"{name} must be {what}, got {value!r}")
+        value = int(value)
+    return value
+
+
 @dataclass(frozen=True)
 class Scene:
     """One state point of homogeneous simple shear of monodisperse spheres (scaled units).
@@ -142,30 +154,10 @@ class Scene:
                 "cohesion='rognon' (Eq. (4)) is defined in the paper for contact='hookean' only, "
                 f"got contact={contact!r}"
             )
-        n = self.n_particles
-        if isinstance(n, bool) or not isinstance(n, int):
-            try:
-                import numpy as np
-
-                if isinstance(n, np.integer):
-                    n = int(n)
-                else:
-                    raise TypeError
-            except TypeError:
-                raise ValueError(f"n_particles must be an integer, got {n!r}") from None
+        n = _check_int("n_particles", self.n_particles, "an integer")
         if n < MIN_PARTICLES:
             raise ValueError(f"n_particles must be >= {MIN_PARTICLES}, got {n}")
-        seed = self.seed
-        if isinstance(seed, bool) or not isinstance(seed, int):
-            try:
-                import numpy as np
-
-                if isinstance(seed, np.integer):
-                    seed = int(seed)
-                else:
-                    raise TypeError
-            except TypeError:
-                raise ValueError(f"seed must be a non-negative integer, got {seed!r}") from None
+        seed = _check_int("seed", self.seed, "a non-negative integer")
         if seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {seed}")
         e = _check_real("restitution", self.restitution)
