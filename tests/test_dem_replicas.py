@@ -206,6 +206,15 @@ def test_exclude_keeps_bad_runs_out_and_says_so():
             pool_replicas([good[0], bad], on_bad="exclude")
 
 
+def test_excluded_first_result_does_not_name_the_pooled_scene():
+    # the pooled scene carries the seed of the first replica actually pooled
+    bad = fake(BASE.replace(seed=9), math.nan, math.nan, 0.3, 0.003)
+    good = [fake(BASE.replace(seed=s), 1.0 + 0.01 * s, 0.01, 0.3, 0.003) for s in (1, 2)]
+    with pytest.warns(UserWarning, match="kept out 1"):
+        pr = pool_replicas([bad] + good, on_bad="exclude")
+    assert pr.scene.seed == pr.seeds[0] == 1
+
+
 def test_homogeneous_none_is_accepted():
     rs = [fake(BASE.replace(seed=s), 1.0 + 0.01 * s, 0.01, 0.3, 0.003, homogeneous=None)
           for s in (1, 2)]

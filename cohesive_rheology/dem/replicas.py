@@ -406,14 +406,15 @@ def pool_replicas(results: Sequence[ShearResult], *, on_bad: str = "raise") -> P
     st = np.array([s if s.shape == (3, 3) else np.full((3, 3), np.nan) for s in stresses])
     stress = st.mean(axis=0)
     stress_err = st.std(axis=0, ddof=1) / math.sqrt(m)
+    first = keep[0]  # results[0] may have been kept out: the record names a pooled seed
     return PooledResult(
-        scene=ref.scene,
+        scene=first.scene,
         seeds=tuple(int(r.scene.seed) for r in keep),
         n_replicas=m,
         quantities=quantities,
         stress=stress,
         stress_err=stress_err,
-        engine=str(getattr(ref, "engine", "")),
+        engine=str(getattr(first, "engine", "")),
         code_versions=tuple(sorted({str(getattr(r, "code_version", "")) for r in keep})),
         excluded=tuple(excluded),
     )
