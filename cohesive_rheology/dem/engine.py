@@ -510,10 +510,12 @@ def _load_checkpoint(path: Path, scene: Scene) -> tuple[DEMState, list[dict[str,
 
 
 # ------------------------------------------------------------------------------ run
-def _series(rows: list[dict[str, Any]]) -> dict[str, np.ndarray]:
+def _series(rows: list[dict[str, Any]], keys: tuple[str, ...] | None = None
+            ) -> dict[str, np.ndarray]:
+    """Sample rows as arrays per key (all keys of the rows, or only ``keys``)."""
     if not rows:
         return {}
-    return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    return {k: np.array([r[k] for r in rows]) for k in (rows[0] if keys is None else keys)}
 
 
 def _check_due(n_rows: int) -> bool:
@@ -643,7 +645,7 @@ def run_builtin(
                                                           sample_every))
                 raise RunInterrupted(f"interrupted at strain {state.strain:.4g}")
             if target_rel_err is not None and state.strain >= strain - 1e-12 and _check_due(len(rows)):
-                ser = _series(rows)
+                ser = _series(rows, ("strain", "stress"))  # profiles are not needed here
                 sel = ser["strain"] >= transient
                 pt = np.trace(ser["stress"][sel], axis1=1, axis2=2) / 3.0
                 bp = block_average(pt)
