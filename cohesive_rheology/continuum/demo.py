@@ -63,9 +63,9 @@ def run_demo(outdir: Path, *, n_cells: int = 100) -> list[Path]:
         tau, _ = flow_curve(pset, g, bond, p_hat=P, gamma_reg=greg)
         ax[0].semilogx(g / gm, tau / P, label=f"alpha_4={a4:g}")
     ax[0].axhline(ea["S"] / P, color="k", ls="--", lw=0.8, label="equal area")
-    ax[0].axhline(float(np.mean(r.s_hat)) / P, color="r", ls=":", lw=1.0,
-                  label=f"selected S/p = {np.mean(r.s_hat) / P:.4f}")
-    ax[0].plot([b["gamma_low"] / gm, b["gamma_high"] / gm], [np.mean(r.s_hat) / P] * 2, "ro",
+    s_p = r.selected_stress / P  # scaled: the run has no SI scales
+    ax[0].axhline(s_p, color="r", ls=":", lw=1.0, label=f"selected S/p = {s_p:.4f}")
+    ax[0].plot([b["gamma_low"] / gm, b["gamma_high"] / gm], [s_p] * 2, "ro",
                ms=4)
     ax[0].set_ylim(0.42, 0.50)
     ax[0].set_xlabel("gamma / gamma_mean")
