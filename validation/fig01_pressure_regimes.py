@@ -20,12 +20,9 @@ def main():
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), sharey=True)
     g = np.logspace(-5, -0.5, 200)
     for ax, bo in zip(axes, bonds):
-        sub = df[np.isclose(df["bond"].astype(float), bo)] if len(df) else df
-        phis = sorted(set(np.round(sub["phi"].astype(float), 4))) if len(sub) else []
-        phis = phis or [0.55, 0.59, 0.614, 0.63]
-        col = fc.colors(phis)
+        sub, phis, col = fc.bond_panel(df, bo)
         for phi in phis:
-            s = sub[np.isclose(sub["phi"].astype(float), phi)] if len(sub) else sub
+            s = fc.at_phi(sub, phi)
             if len(s):
                 fc.errorbar(ax, s["gamma_hat"], s["pressure"], s["pressure_err"],
                             color=col[phi], label=f"phi={phi:g}")

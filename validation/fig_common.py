@@ -93,6 +93,20 @@ def colors(values):
     return {v: cmap(i / max(1, len(vals) - 1)) for i, v in enumerate(vals)}
 
 
+def bond_panel(df, bond: float):
+    """Rows of ``df`` at Bo* = ``bond``, their volume fractions (rounded to 1e-4; a default set
+    when there are none, for model lines only) and a colour per volume fraction."""
+    sub = df[np.isclose(df["bond"].astype(float), bond)] if len(df) else df
+    phis = sorted(set(np.round(sub["phi"].astype(float), 4))) if len(sub) else []
+    phis = phis or [0.55, 0.59, 0.614, 0.63]
+    return sub, phis, colors(phis)
+
+
+def at_phi(sub, phi: float):
+    """Rows of ``sub`` at volume fraction ``phi`` (np.isclose)."""
+    return sub[np.isclose(sub["phi"].astype(float), phi)] if len(sub) else sub
+
+
 def nearest_phi(phi: float) -> float:
     return round(float(phi), 4)
 
