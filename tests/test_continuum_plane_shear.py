@@ -165,12 +165,13 @@ def test_local_model_interface_follows_the_mesh():
 
 
 @pytest.mark.slow
-def test_gradient_model_band_converges_under_refinement():
+def test_gradient_model_band_converges_under_refinement(banded50):
     # xi = 2 d, N = 50, 100, 200. Measured (docs/continuum.md): flowing width 40.109, 40.081,
     # 40.080 d; max|u - u_800|/U 4.3e-4, 9.2e-5, 2.0e-5 (order ~2.2). Require: successive width
     # differences shrink at least 4x (second order), |w_200 - w_100| < 0.01 d, the velocity
     # profile converges at order >= 1.5 (against N = 200), S to 1e-5 between 100 and 200.
-    rs = [solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=n, **BAND) for n in (50, 100, 200)]
+    rs = [banded50] + [solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=n, **BAND)
+                       for n in (100, 200)]
     w = np.array([r.bands["width_high"] for r in rs])
     s = np.array([np.mean(r.s_hat) for r in rs])
     d1, d2 = abs(w[1] - w[0]), abs(w[2] - w[1])
