@@ -351,7 +351,7 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
     if num.shape != den.shape:
         raise ValueError(f"num and den must have the same shape, got {num.shape} and {den.shape}")
     if num.size == 0:
-        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False)
+        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False, "naive")
     dm = den.mean()
     r = float(num.mean() / dm) if dm != 0 else math.nan
     lin = (block_average((num - r * den) / dm, oscillating=True) if dm != 0
@@ -589,7 +589,7 @@ class ShearResult:
 
 def _avg(samples: Mapping[str, np.ndarray], key: str, sel: np.ndarray) -> BlockAverage:
     if key not in samples or samples[key] is None:
-        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False)
+        return BlockAverage(math.nan, math.nan, 0, 0, 0.0, False, "naive")
     return block_average(np.asarray(samples[key], dtype=float)[sel])
 
 
