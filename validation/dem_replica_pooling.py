@@ -65,7 +65,7 @@ N_PARTITIONS = 2000
 def load_long_replicas(state: str) -> list[dict]:
     """The cached long-run records of ``state`` (format of ``validation/dem_error_bars.py``:
     an ``index`` JSON plus ``<state>__long__<seed>__strain`` and ``__stress`` arrays, the
-    stress as xx, yy, zz, xy, xz, yz)."""
+    stress as xx, yy, zz, xy, xz, yz, kept so: :func:`result_from_samples` takes that form)."""
     out = []
     with np.load(SERIES, allow_pickle=False) as z:
         index = json.loads(str(z["index"]))
@@ -73,12 +73,8 @@ def load_long_replicas(state: str) -> list[dict]:
             if rec.get("state") != state or rec.get("runset") != "long":
                 continue
             tag = key.replace("/", "__")
-            six = np.asarray(z[tag + "__stress"], dtype=float)
-            st = np.empty((six.shape[0], 3, 3))
-            for (i, j), c in zip(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)), range(6)):
-                st[:, i, j] = st[:, j, i] = six[:, c]
             out.append({**rec, "strain": np.asarray(z[tag + "__strain"], dtype=float),
-                        "stress": st})
+                        "stress": np.asarray(z[tag + "__stress"], dtype=float)})
     out.sort(key=lambda r: r["seed"])
     return out
 
