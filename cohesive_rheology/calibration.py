@@ -661,6 +661,18 @@ def _blend_note(blend: bool) -> str:
             else "; pure term fitted (Appendix B)")
 
 
+def _phi_c_free_check(model, params, y, w, **indep) -> dict[str, Any]:
+    """The pure-term fit with phi_c free (Appendix B's consistency check) as a JSON-able dict.
+
+    A failing check records its error instead: a check must not end the calibration.
+    """
+    try:
+        r2 = model.fit(y, params, weights=w, scale_covar=True, **indep)
+    except Exception as exc:
+        return {"error": str(exc)}
+    return {"phi_c": float(r2.params["phi_c"].value),
+            "stderr": _jsonable(r2.params["phi_c"].stderr), "success": bool(r2.success)}
+
 def fit_quasistatic(df, ref: ParameterSet, *, min_share: float = 0.8, rel_floor: float = 0.02,
                     blend: bool = True, fixed: Sequence[str] = ()) -> StepFit:
     """Step 2: eps and alpha_QS from noncohesive quasistatic points, Eq. (7), phi_c fixed.
@@ -696,13 +708,7 @@ def fit_quasistatic(df, ref: ParameterSet, *, min_share: float = 0.8, rel_floor:
         p2 = model.make_params(phi_c=ref.phi_c, eps=float(res.params["eps"].value),
                                alpha_qs=float(res.params["alpha_qs"].value))
         p2["phi_c"].set(min=0.4, max=phi.min() - 1e-4)
-        try:
-            r2 = model.fit(y, p2, phi=phi, weights=w, scale_covar=True)
-            checks["phi_c_free"] = {"phi_c": float(r2.params["phi_c"].value),
-                                    "stderr": _jsonable(r2.params["phi_c"].stderr),
-                                    "success": bool(r2.success)}
-        except Exception as exc:  # a check must not end the calibration
-            checks["phi_c_free"] = {"error": str(exc)}
+        checks["phi_c_free"] = _phi_c_free_check(model, p2, y, w, phi=phi)
     return _step_from_lmfit(
         "quasistatic", res, vary, list(sel.index),
         _sel_text("Bo* = 0, phi > phi_c and quasistatic share >= {min_share}", min_share)
@@ -748,13 +754,7 @@ def fit_cohesive(df, ref: ParameterSet, *, min_share: float = 0.8, rel_floor: fl
                                alpha_coh1=float(res.params["alpha_coh1"].value))
         p2["phi_c"].set(min=phi.max() + 1e-4, max=cl.PHI_MAX)
         p2["phi_a"].set(min=0.0, max=phi.min() - 1e-3)
-        try:
-            r2 = model.fit(y, p2, phi=phi, bond=bo, weights=w, scale_covar=True)
-            checks["phi_c_free"] = {"phi_c": float(r2.params["phi_c"].value),
-                                    "stderr": _jsonable(r2.params["phi_c"].stderr),
-                                    "success": bool(r2.success)}
-        except Exception as exc:
-            checks["phi_c_free"] = {"error": str(exc)}
+        checks["phi_c_free"] = _phi_c_free_check(model, p2, y, w, phi=phi, bond=bo)
     return _step_from_lmfit(
         "cohesive", res, vary, list(sel.index),
         _sel_text("Bo* > 0, phi < phi_c and cohesive (Eq. 11) share >= {min_share}", min_share)
