@@ -29,6 +29,14 @@ settings).  Build it in Python (:func:`grid`, :class:`Sweep`) or from a TOML fil
     bond = 1e-3
     strain = 8.0
 
+Seed replicas (independent packings of one state point, pooled by the calibration with
+:func:`cohesive_rheology.dem.replicas.pool_replicas`): ``replicas = n`` at the top level, or in
+one ``[[grid]]`` / ``[[points]]`` entry, runs every point of it with the seeds ``seed``,
+``seed + 1``, ..., ``seed + n - 1`` (``seed`` from the point or ``[scene]``; default 0); in
+Python ``grid(..., replicas=n)`` or :func:`replicate`.  Equivalently a ``seed = [1, 2, 3]`` axis
+of a grid.  One run's blocking error misses the seed-to-seed part of the scatter
+(``docs/dem.md``), so several replicas are the honest error of a point.
+
 :func:`run_sweep` runs the points that the output CSV does not yet hold, on local cores
 (``concurrent.futures.ProcessPoolExecutor``) or on a Dask cluster (``scheduler="tcp://..."``,
 needs the ``dask`` extra).  Only the parent process writes the CSV: after each scene it rewrites
@@ -80,6 +88,7 @@ __all__ = [
     "PROVENANCE_COLUMNS",
     "BLOWUP_OVERLAP",
     "RUN_KEYS",
+    "replicate",
 ]
 
 #: A run whose largest overlap exceeds this fraction of d is recorded as a blow-up: particles
@@ -167,8 +176,41 @@ def _point_from_mapping(d: Mapping[str, Any], defaults_run: Mapping[str, Any],
     return SweepPoint(scene=Scene(**scene_kw), **run_kw)
 
 
+def _check_replicas(n: Any, where: str) -> int:
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"{where}: replicas must be an integer >= 1 (independent seeds per "
+                         f"point), got {n!r}")
+    return n
+
+
+def replicate(points: Sequence[SweepPoint], replicas: int) -> list[SweepPoint]:
+    """Each point ``replicas`` times with seeds ``seed, seed + 1, ..., seed + replicas - 1``.
+
+    Parameters
+    ----------
+    points : sequence of SweepPoint
+    replicas : int
+        Independent packings per point (>= 1; 1 returns the points unchanged).
+
+    Returns
+    -------
+    list of SweepPoint
+        Point by point, its replicas together.  Seeds that collide with another point of the
+        same scene make :class:`Sweep` refuse the list (same key twice).
+
+    Examples
+    --------
+    >>> pts = replicate(grid({"phi": [0.58, 0.60]}, gamma_hat=1e-3, seed=1), 3)
+    >>> [(p.scene.phi, p.scene.seed) for p in pts]
+    [(0.58, 1), (0.58, 2), (0.58, 3), (0.6, 1), (0.6, 2), (0.6, 3)]
+    """
+    replicas = _check_replicas(replicas, "replicate")
+    return [dataclasses.replace(p, scene=p.scene.replace(seed=p.scene.seed + i))
+            for p in points for i in range(replicas)]
+
+
 def grid(axes: Mapping[str, Any] | None = None, *, run: Mapping[str, Any] | None = None,
-         engine: str = "builtin", **fixed: Any) -> list[SweepPoint]:
+         engine: str = "builtin", replicas: int = 1, **fixed: Any) -> list[SweepPoint]:
     """Cartesian product of scene (and run) settings.
 
     Parameters
@@ -179,6 +221,8 @@ def grid(axes: Mapping[str, Any] | None = None, *, run: Mapping[str, Any] | None
         Default run settings (strain, average_strain, target_rel_err, max_strain).
     engine : str
         DEM engine.
+    replicas : int
+        Seed replicas of every point (:func:`replicate`); default 1.
     **fixed
         Further fixed Scene fields or run settings.
 
@@ -192,8 +236,8 @@ def grid(axes: Mapping[str, Any] | None = None, *, run: Mapping[str, Any] | None
     axes.update(fixed)
     names = list(axes)
     values = [v if isinstance(v, (list, tuple)) else [v] for v in axes.values()]
-    return [_point_from_mapping(dict(zip(names, combo)), run or {}, {}, engine)
-            for combo in itertools.product(*values)]
+    return replicate([_point_from_mapping(dict(zip(names, combo)), run or {}, {}, engine)
+                      for combo in itertools.product(*values)], replicas)
 
 
 @dataclass
@@ -242,7 +286,7 @@ def load_sweep(path: str | Path, *, output: str | Path | None = None) -> Sweep:
     with path.open("rb") as fh:
         cfg = tomllib.load(fh)
     known = {"name", "output", "engine", "run", "scene", "grid", "points", "checkpoint_dir",
-             "description"}
+             "description", "replicas"}
     unknown = set(cfg) - known
     if unknown:
         raise ValueError(f"{path}: unknown top-level keys {sorted(unknown)}; valid: "
@@ -257,15 +301,20 @@ def load_sweep(path: str | Path, *, output: str | Path | None = None) -> Sweep:
     grids = cfg.get("grid", [])
     if isinstance(grids, dict):
         grids = [grids]
+    n_rep = _check_replicas(cfg.get("replicas", 1), f"{path}")
     points: list[SweepPoint] = []
-    for g in grids:
+    for j, g in enumerate(grids):
+        g = dict(g)
+        n = _check_replicas(g.pop("replicas", n_rep), f"{path}: [[grid]] {j + 1}")
         names = list(g)
         vals = [v if isinstance(v, list) else [v] for v in g.values()]
-        for combo in itertools.product(*vals):
-            points.append(_point_from_mapping(dict(zip(names, combo)), run_defaults,
-                                              scene_defaults, engine))
-    for d in cfg.get("points", []):
-        points.append(_point_from_mapping(d, run_defaults, scene_defaults, engine))
+        points += replicate([_point_from_mapping(dict(zip(names, combo)), run_defaults,
+                                                 scene_defaults, engine)
+                             for combo in itertools.product(*vals)], n)
+    for j, d in enumerate(cfg.get("points", [])):
+        d = dict(d)
+        n = _check_replicas(d.pop("replicas", n_rep), f"{path}: [[points]] {j + 1}")
+        points += replicate([_point_from_mapping(d, run_defaults, scene_defaults, engine)], n)
     if not points:
         raise ValueError(f"{path}: the sweep has no points (give [[grid]] or [[points]])")
     out = Path(output or cfg.get("output", f"data/dem/{name}.csv"))
