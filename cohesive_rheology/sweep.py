@@ -48,13 +48,16 @@ failed ones); a scene that was interrupted resumes from its checkpoint
 all workers share.
 
 Each row is :meth:`ShearResult.to_row` plus the provenance columns :data:`PROVENANCE_COLUMNS`:
-``key``, ``sweep``, ``status`` (``ok`` or ``failed``), ``failure`` (the reason), ``engine``,
+``key``, ``sweep``, ``status`` (``ok``, ``failed`` or ``nonstationary``), ``failure`` (the
+reason), ``engine``,
 ``code_version``, ``seed``, ``n_particles``, ``strain_target``, ``average_strain_target``,
 ``target_rel_err``, ``max_strain``, ``wall_time``, ``cpu_time`` (CPU seconds of the attempt that
 finished), ``resumed``, ``host``, ``started``, ``finished``.  A scene fails when the engine
 raises, when the stresses are not finite or an overlap exceeds :data:`BLOWUP_OVERLAP` (a
-blow-up), or when the Appendix A check finds inhomogeneous shear.  Failed rows carry their reason
-and are dropped by :func:`cohesive_rheology.calibration.good_points`, so they never enter a fit.
+blow-up), or when the Appendix A check finds inhomogeneous shear; it is ``nonstationary`` when
+its averaging window fails the drift test (``ShearResult.stationary`` False).  Such rows carry
+their reason and are dropped by :func:`cohesive_rheology.calibration.good_points` (status not
+``ok``), so they never enter a fit; ``retry_failed=True`` reruns them.
 """
 
 from __future__ import annotations
@@ -339,7 +342,9 @@ def default_runner(point: SweepPoint, checkpoint: Path | None, **kw: Any):
 
 
 def classify(row: Mapping[str, Any]) -> tuple[str, str]:
-    """``("ok", "")`` or ``("failed", reason)`` for a result row (blow-up, inhomogeneous)."""
+    """``("ok", "")``, ``("failed", reason)`` (blow-up, inhomogeneous) or
+    ``("nonstationary", reason)`` (the averages still drift: ``stationary`` False, see
+    :func:`cohesive_rheology.dem.result.drift_test`) for a result row."""
     p = row.get("pressure")
     tau = row.get("shear_stress")
     for name, v in (("pressure", p), ("shear_stress", tau)):
@@ -353,6 +358,17 @@ def classify(row: Mapping[str, Any]) -> tuple[str, str]:
         return "failed", ("inhomogeneous shear (Appendix A): velocity-profile rms "
                           f"{row.get('homogeneity_velocity', float('nan')):.3g}, phi-profile rms "
                           f"{row.get('homogeneity_phi', float('nan')):.3g}")
+    st = row.get("stationary")
+    if st is False or (isinstance(st, str) and st.lower() == "false"):
+        def num(k: str) -> float:
+            v = row.get(k)
+            return float(v) if isinstance(v, (int, float)) else float("nan")
+
+        return "nonstationary", (
+            "averages still drift (Geweke test, |z| > 3): p changes by "
+            f"{num('drift_pressure'):+.1%} (z = {num('drift_pressure_z'):.2g}), tau by "
+            f"{num('drift_shear_stress'):+.1%} (z = {num('drift_shear_stress_z'):.2g}) over the "
+            "window; run with transient='auto' or a larger max_strain")
     return "ok", ""
 
 
