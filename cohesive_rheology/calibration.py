@@ -69,6 +69,37 @@ actual scatter of the data about the model.  A step with too few points or too f
 a fit that does not converge, no covariance, or a standard error larger than the value ends in a
 :class:`CalibrationError` that names the constants and the DEM data that would constrain them.
 
+Seed replicas and the seed-to-seed error (:func:`replica_errors`)
+------------------------------------------------------------------
+One run's blocking error sees only the time fluctuations of its own packing; packings of the
+same state differ by a further seed-to-seed part (``docs/dem.md``: 1.1 % of p and 1.7 % of tau
+at N = 500 in the quasistatic regime).  Before the steps, :func:`calibrate` therefore
+
+* pools the good runs that differ only in ``seed`` (every :class:`~cohesive_rheology.dem.Scene`
+  field but the seed equal, same engine; ``pool_seeds=True``) into one point with
+  :func:`~cohesive_rheology.dem.replicas.pool_replicas`: the mean of the replicas, and as its
+  error the standard error from their scatter, ``std(ddof=1)/sqrt(M)``, which contains the
+  seed-to-seed part.  With fewer than ``min_scatter_replicas`` (default 8) replicas the scatter
+  error, with M - 1 degrees of freedom, is too noisy to weight a fit: points whose replicas
+  happen to agree get too much weight and the fit errors come out too small (on synthetic data
+  with a 2 % seed part, 8 phi: 47 % of the true eps within 1 sigma at M = 3, 55 % at M = 5,
+  61 % at M = 8, 67 % at M = 16, against the nominal 64 % of Student-t with 6 degrees of
+  freedom).  There the error is the larger of it and the model error
+  ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (61 % at M = 3, 58 % at M = 5);
+* for a point with a single run adds the measured seed-to-seed relative standard deviation
+  ``s`` of its regime in quadrature (``seed_error="measured"``, the default): ``pressure_err ->
+  sqrt(pressure_err^2 + (s_p p)^2)`` and ``stress_ratio_err -> sqrt(e^2 + (s_eta eta)^2)``, so
+  that the log-p weight is ``1 / sqrt((e_p/p)^2 + s_p^2 + rel_floor^2)``.  The values ``s``
+  come from :data:`SEED_SCATTER_FILE` (``cohesive_rheology/data/seed_scatter.csv``, written by
+  ``validation/dem_replica_pooling.py`` from seed replicas, with provenance), per contact law,
+  cohesion model and regime (the arg-max regime of Eq. 10 under the reference set,
+  :func:`cohesive_rheology.closures.regime`); ``seed_error=None`` switches it off, a mapping
+  ``{regime: (s_p, s_eta)}`` or another CSV replaces the table.
+
+The run's own errors stay in ``pressure_err_run`` and ``stress_ratio_err_run``; the columns
+``n_replicas``, ``seeds``, ``pooled_index``, ``seed_regime``, ``seed_rel_p`` and
+``seed_rel_eta`` say what was done to each point.
+
 Examples
 --------
 >>> from cohesive_rheology.calibration import calibrate, load_dataset   # doctest: +SKIP
@@ -107,6 +138,11 @@ __all__ = [
     "blended_log_pressure",
     "load_dataset",
     "good_points",
+    "SEED_SCATTER_FILE",
+    "load_seed_scatter",
+    "seed_scatter",
+    "pool_seed_replicas",
+    "replica_errors",
     "regime_shares",
     "fit_inertial",
     "fit_quasistatic",
@@ -331,6 +367,370 @@ def _sigma_log(df, rel_floor: float) -> np.ndarray:
     p = df["pressure"].to_numpy(float)
     pe = df["pressure_err"].to_numpy(float) if "pressure_err" in df else np.zeros_like(p)
     return np.sqrt((pe / p) ** 2 + rel_floor ** 2)
+
+
+# ---------------------------------------------------------------------------------------------
+# seed replicas and the seed-to-seed error
+# ---------------------------------------------------------------------------------------------
+
+#: Measured seed-to-seed relative standard deviations (one row per contact law, cohesion model,
+#: regime, quantity and measured state), written by ``validation/dem_replica_pooling.py``.
+SEED_SCATTER_FILE = Path(__file__).resolve().parent / "data" / "seed_scatter.csv"
+
+#: Regimes of :func:`cohesive_rheology.closures.regime` a point is classified into.
+SEED_REGIMES = ("quasistatic", "intermediate", "inertial", "cohesive")
+
+_SEED_COLUMNS = ("contact", "cohesion", "regime", "quantity", "rel_var")
+
+
+def load_seed_scatter(path: str | Path | None = None):
+    """The seed-to-seed table (default :data:`SEED_SCATTER_FILE`) as a pandas DataFrame.
+
+    Columns (at least): ``contact``, ``cohesion`` ("none" for the noncohesive regimes),
+    ``regime`` (one of :data:`SEED_REGIMES`), ``quantity`` ("pressure", "shear_stress",
+    "stress_ratio"), ``rel_var`` (unbiased seed-to-seed variance of one run over mean^2, may be
+    negative by chance), ``rel_sd`` = sqrt(max(rel_var, 0)), ``rel_sd_err``, ``status``
+    ("measured" or "assumed: ...") and the provenance of the measurement.
+    """
+    import pandas as pd
+
+    path = Path(path) if path is not None else SEED_SCATTER_FILE
+    if not path.exists():
+        raise FileNotFoundError(f"seed-to-seed table {path} not found (written by "
+                                "validation/dem_replica_pooling.py); pass seed_error=None to "
+                                "fit without it")
+    t = pd.read_csv(path)
+    missing = [c for c in _SEED_COLUMNS if c not in t]
+    if missing:
+        raise ValueError(f"seed-to-seed table {path} lacks columns {missing}")
+    bad = sorted(set(t["regime"]) - set(SEED_REGIMES))
+    if bad:
+        raise ValueError(f"seed-to-seed table {path}: unknown regimes {bad}; valid: "
+                         f"{SEED_REGIMES}")
+    return t
+
+
+def _table_rel_sd(t) -> dict[tuple[str, str, str, str], float]:
+    """(contact, cohesion, regime, quantity) -> sqrt(max(mean rel_var, 0)): the seed-to-seed
+    variances of the states measured for one key are averaged (unbiased), then the root."""
+    g = t.assign(rel_var=t["rel_var"].astype(float)).groupby(
+        ["contact", "cohesion", "regime", "quantity"])["rel_var"].mean()
+    return {tuple(str(x) for x in k): math.sqrt(max(float(v), 0.0)) for k, v in g.items()}
+
+
+def _regimes(df, ref: ParameterSet) -> np.ndarray:
+    """Arg-max regime of Eq. (10) of every row under ``ref`` (a missing alpha_coh2 counts 0,
+    a missing alpha_inert as Table I's illegible value is replaced by 0.02)."""
+    r = _reference(ref)
+    if r.alpha_inert is None:
+        r = dataclasses.replace(r, alpha_inert=0.02)
+    return np.asarray(cl.regime(df["phi"].to_numpy(float), df["gamma_hat"].to_numpy(float),
+                                df["bond"].to_numpy(float), r), dtype=str)
+
+
+def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
+    """Seed-to-seed relative standard deviations of p and eta for every row.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Rows with phi, gamma_hat, bond, contact, cohesion.
+    ref : ParameterSet
+        Reference set that classifies the regime (:func:`cohesive_rheology.closures.regime`).
+    seed_error : "measured", path, mapping or None
+        "measured": :data:`SEED_SCATTER_FILE`; a path: a table of the same format; a mapping
+        ``{regime: (s_p, s_eta)}`` (relative, e.g. 0.011 for 1.1 %) for every regime of
+        :data:`SEED_REGIMES`; None: zeros.
+
+    Returns
+    -------
+    regime, s_p, s_eta : ndarray
+        The regime of each row and the relative seed-to-seed sd of p and of eta.  Table lookup:
+        (contact, cohesion, regime), cohesion "none" outside the cohesive regime; missing
+        entries fall back to the Hookean ones of the same cohesion, then to Hookean + vdW.
+
+    Raises
+    ------
+    ValueError
+        A mapping without an entry for a regime present, a negative value, or a table without
+        any entry for a regime present.
+    """
+    n = len(df)
+    reg = _regimes(df, ref) if n else np.array([], dtype=str)
+    if seed_error is None:
+        return reg, np.zeros(n), np.zeros(n)
+    if isinstance(seed_error, Mapping):
+        out_p, out_e = np.zeros(n), np.zeros(n)
+        for i, r in enumerate(reg):
+            r = str(r)
+            if r not in seed_error:
+                raise ValueError(f"seed_error mapping has no entry for regime {r!r}; give "
+                                 f"(s_p, s_eta) for each of {SEED_REGIMES}")
+            sp, se = (float(v) for v in seed_error[r])
+            if sp < 0 or se < 0:
+                raise ValueError(f"seed_error[{r!r}] must be >= 0, got {seed_error[r]!r}")
+            out_p[i], out_e[i] = sp, se
+        return reg, out_p, out_e
+    table = _table_rel_sd(load_seed_scatter(None if seed_error == "measured" else seed_error))
+    contact = df["contact"].astype(str).to_numpy() if "contact" in df else np.full(n, "hookean")
+    cohesion = (df["cohesion"].astype(str).to_numpy() if "cohesion" in df
+                else np.full(n, "none"))
+    out_p, out_e = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        r = str(reg[i])
+        coh = cohesion[i] if r == "cohesive" else "none"
+        if coh == "none" and r == "cohesive":
+            coh = "vdw"
+        vals = []
+        for q in ("pressure", "stress_ratio"):
+            v = None
+            for c, h in ((contact[i], coh), ("hookean", coh), ("hookean", "vdw")):
+                v = table.get((c, h, r, q))
+                if v is not None:
+                    break
+            if v is None:
+                raise ValueError(f"seed-to-seed table has no entry for regime {r!r}, "
+                                 f"quantity {q!r} ({contact[i]}, {coh})")
+            vals.append(v)
+        out_p[i], out_e[i] = vals
+    return reg, out_p, out_e
+
+
+#: Scene columns that must agree for runs to be pooled (every Scene field but the seed) and
+#: the engine.
+def _scene_columns() -> tuple[str, ...]:
+    from .dem import Scene
+
+    return tuple(f.name for f in dataclasses.fields(Scene) if f.name != "seed")
+
+
+def _row_scene(row: Mapping[str, Any]):
+    from .dem import Scene
+
+    kw: dict[str, Any] = {}
+    for f in dataclasses.fields(Scene):
+        if f.name not in row:
+            continue
+        v = row[f.name]
+        if f.name in ("n_particles", "seed"):
+            kw[f.name] = int(v)
+        elif isinstance(f.default, str):
+            kw[f.name] = str(v)
+        else:
+            kw[f.name] = float(v)
+    return Scene(**kw)
+
+
+def _row_stress(row: Mapping[str, Any], suffix: str = "") -> np.ndarray:
+    st = np.full((3, 3), np.nan)
+    for i, a in enumerate("xyz"):
+        for j, b in enumerate("xyz"):
+            k = f"sigma_{a}{b}{suffix}" if i <= j else f"sigma_{b}{a}{suffix}"
+            if k in row:
+                st[i, j] = float(row[k])
+    return st
+
+
+def _as_replica(row: Mapping[str, Any]):
+    """A ShearResult-like record of one sweep row, for :func:`pool_replicas`."""
+    from types import SimpleNamespace
+
+    def f(k):
+        v = row.get(k, math.nan)
+        try:
+            return float(v)
+        except (TypeError, ValueError):
+            return math.nan
+
+    return SimpleNamespace(
+        scene=_row_scene(row), engine=str(row.get("engine", "")),
+        code_version=str(row.get("code_version", "")), homogeneous=None,
+        **{k: f(k) for k in ("pressure", "pressure_err", "shear_stress", "shear_stress_err",
+                             "stress_ratio", "stress_ratio_err", "coordination",
+                             "coordination_err")},
+        stress=_row_stress(row), stress_err=_row_stress(row, "_err"))
+
+
+def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=None):
+    """Merge the rows that differ only in ``seed`` into one pooled row each.
+
+    Rows are grouped by every :class:`~cohesive_rheology.dem.Scene` field but ``seed`` and by
+    ``engine`` (runs of different length of one scene pool: :func:`pool_replicas` notes that
+    mean and scatter error stay right).  A group of M >= 2 becomes one row (index: its first
+    row's) with the replica means of p, tau, eta, Z, I and the stress tensor, and as errors
+    the scatter standard errors ``std(ddof=1) / sqrt(M)``; with M < ``min_scatter_replicas``
+    the larger of that and ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (``s``: ``s_p`` or
+    ``s_eta`` of the group, 0 if not given).  Single rows are kept unchanged.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Good rows (:func:`good_points`).
+    min_scatter_replicas : int
+        Replicas from which the scatter alone is the error (>= 2).
+    s_p, s_eta : array-like, optional
+        Seed-to-seed relative sd of p and eta per row of ``df`` (for the small-M rule).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns added: ``n_replicas``, ``seeds`` ("1,2,3"), ``pooled_index`` (the index labels
+        of the merged rows, "i;j;k"), ``pressure_err_run``, ``stress_ratio_err_run`` (the runs'
+        own rms error / sqrt(M) for pooled rows), ``pressure_scatter_err``.
+
+    Raises
+    ------
+    ValueError
+        Two rows of a group with the same seed (the same packing twice: not independent), or
+        a group that :func:`pool_replicas` refuses (the message names the rows).
+    """
+    import pandas as pd
+
+    from .dem.replicas import pool_replicas
+
+    if isinstance(min_scatter_replicas, bool) or not isinstance(min_scatter_replicas, int) \
+            or min_scatter_replicas < 2:
+        raise ValueError(f"min_scatter_replicas must be an integer >= 2, got "
+                         f"{min_scatter_replicas!r}")
+    d = df.copy()
+    n = len(d)
+    sp = np.zeros(n) if s_p is None else np.asarray(s_p, dtype=float)
+    se = np.zeros(n) if s_eta is None else np.asarray(s_eta, dtype=float)
+    if sp.shape != (n,) or se.shape != (n,):
+        raise ValueError(f"s_p and s_eta need one value per row ({n})")
+    d["_s_p"], d["_s_eta"] = sp, se
+    d["n_replicas"] = 1
+    d["seeds"] = d["seed"].astype(int).astype(str) if "seed" in d else ""
+    d["pooled_index"] = [str(i) for i in d.index]
+    d["pressure_err_run"] = d["pressure_err"].astype(float)
+    d["stress_ratio_err_run"] = (d["stress_ratio_err"].astype(float) if "stress_ratio_err" in d
+                                 else np.nan)
+    d["pressure_scatter_err"] = np.nan
+    cols = [c for c in _scene_columns() if c in d] + (["engine"] if "engine" in d else [])
+    if not n or "seed" not in d:
+        return d.drop(columns=["_s_p", "_s_eta"])
+    keyframe = d[cols].astype(str)
+    groups = keyframe.groupby(cols, sort=False).groups
+    out_rows = []
+    drop = []
+    for idx in groups.values():
+        idx = list(idx)
+        if len(idx) < 2:
+            continue
+        sub = d.loc[idx]
+        seeds = sub["seed"].astype(int).tolist()
+        if len(set(seeds)) != len(seeds):
+            dup = sorted({s for s in seeds if seeds.count(s) > 1})
+            raise ValueError(
+                f"rows {idx} are the same scene with repeated seed(s) {dup}: the same packing "
+                "twice, not independent replicas; drop the duplicate rows (e.g. a scene run in "
+                "two sweeps) before calibrating")
+        recs = sub.to_dict("records")
+        try:
+            pooled = pool_replicas([_as_replica(r) for r in recs])
+        except ValueError as exc:
+            raise ValueError(f"rows {idx} cannot be pooled: {exc}") from exc
+        m = pooled.n_replicas
+        row = dict(recs[0])
+        for q in ("pressure", "shear_stress", "stress_ratio", "coordination"):
+            pq = pooled[q]
+            row[q] = pq.mean
+            row[q + "_err"] = pq.sem
+        for q, s_rel in (("pressure", float(sub["_s_p"].mean())),
+                         ("stress_ratio", float(sub["_s_eta"].mean()))):
+            pq = pooled[q]
+            row[q + "_err_run"] = pq.within_sem
+            if m < min_scatter_replicas:
+                model = math.sqrt(pq.within_err ** 2 + (s_rel * pq.mean) ** 2) / math.sqrt(m)
+                row[q + "_err"] = max(pq.sem, model)
+        row["pressure_scatter_err"] = pooled.pressure.sem
+        for i, a in enumerate("xyz"):
+            for j, b in enumerate("xyz"):
+                if i <= j and f"sigma_{a}{b}" in row:
+                    row[f"sigma_{a}{b}"] = float(pooled.stress[i, j])
+                    row[f"sigma_{a}{b}_err"] = float(pooled.stress_err[i, j])
+        for c in ("inertial_number", "strain", "average_strain", "z2", "z_ext", "z_com",
+                  "mean_overlap", "granular_temperature", "wall_time", "cpu_time", "steps"):
+            if c in sub:
+                v = pd.to_numeric(sub[c], errors="coerce")
+                row[c] = float(v.mean()) if c not in ("wall_time", "cpu_time", "steps") \
+                    else float(v.sum())
+        row["n_replicas"] = m
+        row["seeds"] = ",".join(str(s) for s in seeds)
+        row["pooled_index"] = ";".join(str(i) for i in idx)
+        if "source_file" in sub:
+            row["source_file"] = " + ".join(sorted(set(sub["source_file"].astype(str))))
+        out_rows.append((idx[0], row))
+        drop += idx
+    if not out_rows:
+        return d.drop(columns=["_s_p", "_s_eta"])
+    keep = d.drop(index=drop)
+    pooled_df = pd.DataFrame([r for _, r in out_rows], index=[i for i, _ in out_rows])
+    res = pd.concat([keep, pooled_df[d.columns]])
+    res = res.loc[[i for i in d.index if i in res.index]]
+    res.attrs = dict(df.attrs)
+    return res.drop(columns=["_s_p", "_s_eta"])
+
+
+def replica_errors(df, ref: ParameterSet, *, pool_seeds: bool = True,
+                   seed_error: Any = "measured", min_scatter_replicas: int = 8):
+    """Honest errors for the fits: pool seed replicas, add the seed-to-seed part to single runs.
+
+    Parameters
+    ----------
+    df : pandas.DataFrame
+        Good rows (:func:`good_points`).
+    ref : ParameterSet
+        Reference set that classifies each row's regime for the seed-to-seed table.
+    pool_seeds : bool
+        Merge rows that differ only in the seed (:func:`pool_seed_replicas`).
+    seed_error : "measured", path, mapping or None
+        Seed-to-seed relative sd added in quadrature to the errors of single runs
+        (:func:`seed_scatter`); None: off.
+    min_scatter_replicas : int
+        See :func:`pool_seed_replicas`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Rows ready for the steps, with ``pressure_err`` and ``stress_ratio_err`` the errors the
+        weights use, the runs' own in ``pressure_err_run`` and ``stress_ratio_err_run``, and
+        ``n_replicas``, ``seeds``, ``pooled_index``, ``seed_regime``, ``seed_rel_p``,
+        ``seed_rel_eta``.  ``attrs["pooled"]`` lists the merged groups.
+    """
+    d = df.copy()
+    if len(d) and "bond" not in d:
+        d["bond"] = 0.0
+    reg, sp, se = seed_scatter(d, ref, seed_error)
+    if pool_seeds:
+        d = pool_seed_replicas(d, min_scatter_replicas=min_scatter_replicas, s_p=sp, s_eta=se)
+        pos = {lab: k for k, lab in enumerate(df.index)}
+        take = [pos[i] for i in d.index]
+        reg, sp, se = reg[take], sp[take], se[take]
+    else:
+        d["n_replicas"] = 1
+        d["seeds"] = d["seed"].astype(int).astype(str) if "seed" in d else ""
+        d["pooled_index"] = [str(i) for i in d.index]
+        d["pressure_err_run"] = d["pressure_err"].astype(float)
+        d["stress_ratio_err_run"] = (d["stress_ratio_err"].astype(float)
+                                     if "stress_ratio_err" in d else np.nan)
+    d["seed_regime"] = reg
+    d["seed_rel_p"] = sp
+    d["seed_rel_eta"] = se
+    single = d["n_replicas"].to_numpy(int) == 1
+    p = d["pressure"].to_numpy(float)
+    pe = d["pressure_err"].to_numpy(float)
+    d["pressure_err"] = np.where(single, np.sqrt(pe ** 2 + (sp * p) ** 2), pe)
+    if "stress_ratio" in d and "stress_ratio_err" in d:
+        eta = d["stress_ratio"].to_numpy(float)
+        ee = d["stress_ratio_err"].to_numpy(float)
+        d["stress_ratio_err"] = np.where(single & np.isfinite(ee),
+                                         np.sqrt(ee ** 2 + (se * eta) ** 2), ee)
+    d.attrs = dict(df.attrs)
+    d.attrs["pooled"] = [{"index": r["pooled_index"], "seeds": r["seeds"],
+                          "n_replicas": int(r["n_replicas"])}
+                         for _, r in d[d["n_replicas"] > 1].iterrows()]
+    return d
 
 
 # ---------------------------------------------------------------------------------------------
@@ -997,7 +1397,9 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
               steps: Sequence[str] = STEPS, on_missing: str = "raise", min_share: float = 0.8,
               rel_floor: float = 0.02, phi_c_tol: float = 0.005, n_passes: int = 2,
               blend: bool = True, stress_vary: Sequence[str] = STRESS_VARY,
-              fixed: Sequence[str] = (), n_particles: int | None = None) -> CalibrationResult:
+              fixed: Sequence[str] = (), n_particles: int | None = None,
+              pool_seeds: bool = True, seed_error: Any = "measured",
+              min_scatter_replicas: int = 8) -> CalibrationResult:
     """Run the Appendix B procedure on a DEM dataset.
 
     Parameters
@@ -1035,6 +1437,15 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
         Pressure constants to hold at the base values in every step.
     n_particles : int, optional
         Use only runs of this system size (see :func:`good_points`).
+    pool_seeds : bool
+        Pool runs that differ only in the seed before fitting, with the replica-scatter error
+        (:func:`pool_seed_replicas`; default True).
+    seed_error : "measured", path, mapping or None
+        Seed-to-seed relative error added in quadrature to single runs (:func:`seed_scatter`):
+        "measured" (default) reads :data:`SEED_SCATTER_FILE`; None switches it off.
+    min_scatter_replicas : int
+        Fewer pooled replicas than this: the error is the larger of the scatter error and the
+        model error (:func:`pool_seed_replicas`; default 8).
 
     Returns
     -------
@@ -1054,6 +1465,8 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
             raise ValueError(f"base set {base.name!r} lacks {n}: a starting value is needed")
     good = good_points(df, mu=base.mu, contact=base.contact, cohesion=base.cohesion,
                        n_particles=n_particles)
+    good = replica_errors(good, base, pool_seeds=pool_seeds, seed_error=seed_error,
+                          min_scatter_replicas=min_scatter_replicas)
     ref = base
     result = None
     for _pass in range(n_passes):
@@ -1094,9 +1507,25 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
             options={"min_share": min_share, "rel_floor": rel_floor, "phi_c_tol": phi_c_tol,
                      "n_passes": n_passes, "blend": blend, "stress_vary": list(stress_vary),
                      "fixed": list(fixed), "steps": list(steps),
-                     "n_particles": n_particles})
+                     "n_particles": n_particles, "pool_seeds": pool_seeds,
+                     "seed_error": (seed_error if seed_error is None or isinstance(
+                         seed_error, Mapping) else str(seed_error)),
+                     "min_scatter_replicas": min_scatter_replicas,
+                     "pooled": good.attrs.get("pooled", []),
+                     "seed_rel_by_regime": _seed_summary(good)})
     assert result is not None
     return result
+
+
+def _seed_summary(good) -> dict[str, list[float]]:
+    """regime -> [s_p, s_eta]: the largest used in each regime (one value per regime unless
+    contact laws or cohesion models are mixed)."""
+    out: dict[str, list[float]] = {}
+    if "seed_regime" not in good:
+        return out
+    for r, g in good.groupby("seed_regime"):
+        out[str(r)] = [float(g["seed_rel_p"].max()), float(g["seed_rel_eta"].max())]
+    return out
 
 
 # ---------------------------------------------------------------------------------------------

@@ -73,7 +73,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         fit = cal.calibrate(df, base, dataset=dataset, steps=args.steps or cal.STEPS,
                             on_missing="skip" if args.skip_missing else "raise",
                             min_share=args.min_share, n_passes=args.passes,
-                            blend=not args.pure_terms, n_particles=args.n_particles)
+                            blend=not args.pure_terms, n_particles=args.n_particles,
+                            pool_seeds=not args.no_pool_seeds,
+                            seed_error=(None if args.seed_error == "off" else args.seed_error),
+                            min_scatter_replicas=args.min_scatter_replicas)
     except cal.CalibrationError as exc:
         print(f"calibration failed: {exc}", file=sys.stderr)
         print("(use --skip-missing to fit what the data allow and keep the base values for "
@@ -135,6 +138,16 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
                         "the blend)")
     c.add_argument("--n-particles", type=int, default=None,
                    help="use only runs with this many particles (phi_c depends on N)")
+    c.add_argument("--no-pool-seeds", action="store_true",
+                   help="fit runs that differ only in the seed one by one (default: pool them, "
+                        "error from their scatter)")
+    c.add_argument("--seed-error", default="measured", metavar="measured|off|CSV",
+                   help="seed-to-seed relative error added in quadrature to single runs: the "
+                        "measured table (default, cohesive_rheology/data/seed_scatter.csv), "
+                        "'off', or a CSV of the same format")
+    c.add_argument("--min-scatter-replicas", type=int, default=8,
+                   help="fewer pooled replicas than this: error = max(scatter error, model "
+                        "error) (default 8)")
     c.add_argument("--dataset", default=None, help="dataset name recorded in the provenance")
     c.add_argument("--out", type=Path, default=None, help="write the fit as JSON")
     c.add_argument("--rows", type=Path, default=None,

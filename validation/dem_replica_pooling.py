@@ -37,9 +37,11 @@ Writes ``data/dem_replica_pooling.json`` (results and provenance).
 
 from __future__ import annotations
 
+import argparse
 import hashlib
 import json
 import math
+import os
 import platform
 import sys
 import time
@@ -56,6 +58,36 @@ ROOT = Path(__file__).resolve().parents[1]
 SERIES = ROOT / "data" / "dem_error_bars_series.npz"
 META_IN = ROOT / "data" / "dem_error_bars.json"
 OUT = ROOT / "data" / "dem_replica_pooling.json"
+
+#: New replica states (``--run``): seed replicas at the campaign's run length (the
+#: ``quasistatic-cohesive-mu0.1`` sweep: strain 3, averages over the last 1.5, target relative
+#: error 0.03, at most strain 9), N = 500, mu = 0.1, e = 0.7, dt = t_c/50.
+STATE_SERIES = ROOT / "data" / "dem_replica_states_series.npz"
+RUN_SETTINGS = {"strain": 3.0, "average_strain": 1.5, "target_rel_err": 0.03, "max_strain": 9.0}
+SWEEP_NAME = "replicas-mu0.1"
+NEW_STATES: dict[str, Scene] = {
+    # Rognon cohesion (Eq. 4), Bo* = N_A/(k d) = 1e-2, at the vdW rate-scan point phi = 0.59
+    # (deep in the cohesive regime, eta ~ 1.1; some replicas shear in a band and are kept out)
+    "rognon": Scene(phi=0.59, gamma_hat=1e-3, mu=0.1, contact="hookean", cohesion="rognon",
+                    bond=1e-2, n_particles=500, seed=1),
+    # the same at Bo* = 1e-3
+    "rognon_weak": Scene(phi=0.59, gamma_hat=1e-3, mu=0.1, contact="hookean", cohesion="rognon",
+                         bond=1e-3, n_particles=500, seed=1),
+    # Hertz contact, the quasistatic state of dem_error_bars.py (phi = 0.64, gamma_hat = 1e-3)
+    "hertz": Scene(phi=0.64, gamma_hat=1e-3, mu=0.1, contact="hertz", cohesion="none",
+                   n_particles=500, seed=1),
+    # cohesive vdW below phi_c at Bo* = 1e-3: the quasistatic-cohesive sweep's rate-scan point
+    # (gamma_hat = 1e-3 = 0.32 alpha_4 sqrt(Bo*), p within 5 % of its rate-independent value)
+    "cohesive_vdw": Scene(phi=0.59, gamma_hat=1e-3, mu=0.1, contact="hookean", cohesion="vdw",
+                          bond=1e-3, n_particles=500, seed=1),
+    # cohesive vdW on the rate-independent plateau, an Eq. (11) point of the same sweep
+    # (phi = 0.58, Bo* = 1e-3, gamma_hat = 3e-4 = 0.1 alpha_4 sqrt(Bo*))
+    "cohesive_vdw_plateau": Scene(phi=0.58, gamma_hat=3e-4, mu=0.1, contact="hookean",
+                                  cohesion="vdw", bond=1e-3, n_particles=500, seed=1),
+}
+#: replicas per new state (seeds 301, 302, ...), run round-robin over the states, seed by seed
+N_REPLICAS: dict[str, int] = {"rognon": 24, "rognon_weak": 24, "hertz": 24, "cohesive_vdw": 24,
+                              "cohesive_vdw_plateau": 24}
 
 QUANTITIES = ("pressure", "shear_stress", "stress_ratio", "sigma_xx", "sigma_yy", "sigma_zz")
 GROUPINGS = (4, 3)  # replicas per group G: 6 groups of 4, 8 groups of 3
@@ -175,12 +207,284 @@ def analyse_state(state: str, rng: np.random.Generator) -> dict:
     return out
 
 
-def main() -> int:
+# ------------------------------------------------------------------------------ new states
+def load_state_cache() -> dict[str, dict]:
+    """``{"<state>/<seed>": record}`` of the new-state replicas (series as (n, 6) stress)."""
+    if not STATE_SERIES.exists():
+        return {}
+    out: dict[str, dict] = {}
+    with np.load(STATE_SERIES, allow_pickle=False) as z:
+        index = json.loads(str(z["index"]))
+        for key, rec in index.items():
+            tag = key.replace("/", "__")
+            out[key] = {**rec, "strain": np.asarray(z[tag + "__strain"], dtype=float),
+                        "stress": np.asarray(z[tag + "__stress"], dtype=float)}
+    return out
+
+
+def save_state_cache(cache: dict[str, dict]) -> None:
+    arrays: dict[str, np.ndarray] = {}
+    index: dict[str, dict] = {}
+    for key, rec in cache.items():
+        tag = key.replace("/", "__")
+        arrays[tag + "__strain"] = np.asarray(rec["strain"], dtype=float)
+        arrays[tag + "__stress"] = np.asarray(rec["stress"], dtype=np.float32)
+        index[key] = {k: v for k, v in rec.items() if k not in ("strain", "stress")}
+    tmp = STATE_SERIES.with_name(STATE_SERIES.name + ".tmp.npz")
+    np.savez_compressed(tmp, index=np.array(json.dumps(index)), **arrays)
+    os.replace(tmp, STATE_SERIES)
+
+
+def _six(st: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) -> (n, 6) xx, yy, zz, xy, xz, yz; (n, 6) unchanged."""
+    st = np.asarray(st, dtype=float)
+    if st.ndim == 2:
+        return st
+    return np.stack([st[:, 0, 0], st[:, 1, 1], st[:, 2, 2], st[:, 0, 1], st[:, 0, 2],
+                     st[:, 1, 2]], axis=1)
+
+
+_LAST_SERIES: dict[str, np.ndarray] = {}
+
+
+def _series_runner(point, checkpoint: Path | None, **_kw):
+    """:func:`cohesive_rheology.sweep.default_runner`, keeping the sample series of the run
+    (read from its final checkpoint) for the cache."""
+    from cohesive_rheology.sweep import default_runner
+
+    res = default_runner(point, checkpoint)
+    with np.load(checkpoint, allow_pickle=False) as z:
+        _LAST_SERIES["strain"] = np.array(z["sample_strain"], dtype=float)
+        _LAST_SERIES["stress"] = _six(np.array(z["sample_stress"], dtype=float))
+    return res
+
+
+def _plain(v):
+    """JSON-able scalar (numpy scalars to Python; nan stays a float)."""
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def simulate_state(state: str, seed: int, workdir: Path) -> dict:
+    """One replica of a new state at the campaign's run length, run as a sweep point
+    (:func:`cohesive_rheology.sweep._execute`: the same row, status and provenance as a sweep
+    CSV row); returns the cache record (the row under ``"row"``, the series)."""
+    import cohesive_rheology
+    from cohesive_rheology.sweep import SweepPoint, _execute
+
+    scene = NEW_STATES[state].replace(seed=seed)
+    point = SweepPoint(scene=scene, **RUN_SETTINGS)
+    workdir.mkdir(parents=True, exist_ok=True)
+    ck = workdir / f"{state}-{seed}.npz"
+    t0, c0 = time.perf_counter(), time.process_time()
+    _LAST_SERIES.clear()
+    row = _execute(point, str(ck), _series_runner, SWEEP_NAME, {"keep_checkpoint": True})
+    if row["status"] != "ok" and not _LAST_SERIES:
+        raise RuntimeError(f"{state} seed {seed}: {row['failure']}")
+    rec = {
+        "state": state, "seed": seed, "scene": scene.to_dict(), **RUN_SETTINGS,
+        "strain_run": float(row["strain"]), "average_strain_run": float(row["average_strain"]),
+        "code_version": row["code_version"], "engine": row["engine"],
+        "package_path": str(Path(cohesive_rheology.__file__).parent),
+        "wall_time": float(row["wall_time"]), "wall_time_this_call": time.perf_counter() - t0,
+        "cpu_time_this_call": time.process_time() - c0,
+        "steps": int(row["steps"]), "n_samples": int(row["n_samples"]),
+        "converged": bool(row["converged"]),
+        "homogeneous": None if row.get("homogeneous") is None else bool(row["homogeneous"]),
+        "status": row["status"], "failure": row["failure"],
+        "row": {k: _plain(v) for k, v in row.items()},
+        "strain": _LAST_SERIES["strain"], "stress": _LAST_SERIES["stress"],
+    }
+    for q in ("pressure", "shear_stress", "stress_ratio", "coordination"):
+        rec[q] = float(row[q])
+        rec[q + "_err"] = float(row[q + "_err"])
+    ck.unlink(missing_ok=True)
+    return rec
+
+
+def run_campaign(states: list[str], max_replicas: int | None, workdir: Path,
+                 budget_s: float) -> None:
+    """Run the missing replicas round-robin over ``states`` (seed by seed), saving the cache
+    after each; stop starting new ones once ``budget_s`` CPU seconds have been spent in this
+    call."""
+    cache = load_state_cache()
+    spent = 0.0
+    n_max = max(N_REPLICAS[s] for s in states)
+    for seed in range(301, 301 + n_max):
+        for state in states:
+            n = N_REPLICAS[state] if max_replicas is None else min(N_REPLICAS[state], max_replicas)
+            if seed >= 301 + n:
+                continue
+            key = f"{state}/{seed}"
+            want = NEW_STATES[state].replace(seed=seed).to_dict()
+            if key in cache and cache[key]["scene"] == want and "row" in cache[key]:
+                continue
+            if spent > budget_s:
+                print(f"budget {budget_s:.0f} CPU s spent; stopping before {key}", flush=True)
+                return
+            rec = simulate_state(state, seed, workdir)
+            spent += rec["cpu_time_this_call"]
+            cache[key] = rec
+            save_state_cache(cache)
+            print(f"{key}: p={rec['pressure']:.5g}+-{rec['pressure_err']:.2g} "
+                  f"tau={rec['shear_stress']:.5g}+-{rec['shear_stress_err']:.2g} "
+                  f"eta={rec['stress_ratio']:.4f}+-{rec['stress_ratio_err']:.2g} "
+                  f"strain {rec['strain_run']:.2f} wall {rec['wall_time_this_call']:.0f} s "
+                  f"cpu {rec['cpu_time_this_call']:.0f} s (total {spent:.0f}) "
+                  f"homog {rec['homogeneous']} [{rec['code_version']} {rec['package_path']}]",
+                  flush=True)
+
+
+#: regime of each measured state in the seed-to-seed table (arg-max of Eq. 10 under Table I,
+#: checked by closures.regime), contact and cohesion keys of the table
+STATE_REGIME: dict[str, tuple[str, str, str]] = {
+    "quasistatic": ("hookean", "none", "quasistatic"),
+    "inertial": ("hookean", "none", "inertial"),
+    "hertz": ("hertz", "none", "quasistatic"),
+    "rognon": ("hookean", "rognon", "cohesive"),
+    "rognon_weak": ("hookean", "rognon", "cohesive"),
+    "cohesive_vdw": ("hookean", "vdw", "cohesive"),
+    "cohesive_vdw_plateau": ("hookean", "vdw", "cohesive"),
+}
+SEED_TABLE = ROOT / "cohesive_rheology" / "data" / "seed_scatter.csv"
+TABLE_QUANTITIES = ("pressure", "shear_stress", "stress_ratio")
+
+
+class _Replica:
+    """ShearResult-like record of one cached replica (the values the engine reported)."""
+
+    def __init__(self, rec: dict):
+        self.scene = Scene.from_dict(rec["scene"])
+        self.engine = rec["engine"]
+        self.code_version = rec["code_version"]
+        self.homogeneous = rec["homogeneous"]
+        row = rec["row"]
+        for q in ("pressure", "shear_stress", "stress_ratio", "coordination"):
+            setattr(self, q, float(row[q]))
+            setattr(self, q + "_err", float(row[q + "_err"]))
+        st, se = np.full((3, 3), np.nan), np.full((3, 3), np.nan)
+        for i, a in enumerate("xyz"):
+            for j, b in enumerate("xyz"):
+                k = f"sigma_{a}{b}" if i <= j else f"sigma_{b}{a}"
+                st[i, j], se[i, j] = float(row[k]), float(row[k + "_err"])
+        self.stress, self.stress_err = st, se
+
+
+def analyse_new_state(state: str, cache: dict[str, dict]) -> dict | None:
+    """Pool the cached replicas of a new state (inhomogeneous ones kept out)."""
+    want = NEW_STATES[state]
+    recs = sorted((r for k, r in cache.items() if k.startswith(state + "/")
+                   and "row" in r and r["scene"] == want.replace(seed=r["seed"]).to_dict()),
+                  key=lambda r: r["seed"])
+    if len(recs) < 3:
+        return None
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pooled = pool_replicas([_Replica(r) for r in recs], on_bad="exclude")
+    m = pooled.n_replicas
+    out: dict = {
+        "seeds": list(pooled.seeds), "excluded": [list(x) for x in pooled.excluded],
+        "scene": {k: v for k, v in want.to_dict().items() if k != "seed"},
+        "run_settings": RUN_SETTINGS,
+        "strain_run": {"mean": float(np.mean([r["strain_run"] for r in recs])),
+                       "min": float(np.min([r["strain_run"] for r in recs])),
+                       "max": float(np.max([r["strain_run"] for r in recs]))},
+        "cpu_time_s": float(sum(r["cpu_time_this_call"] for r in recs)),
+        "wall_time_s": float(sum(r["wall_time_this_call"] for r in recs)),
+        "code_version_runs": sorted({r["code_version"] for r in recs}),
+        "package_path_runs": sorted({r["package_path"] for r in recs}),
+        "all_replicas": {},
+    }
+    for q in QUANTITIES:
+        pq = pooled[q]
+        chi = (m - 1) * pq.ratio**2
+        out["all_replicas"][q] = {**pq.to_dict(),
+                                  "p_single_honest": float(stats.chi2.sf(chi, m - 1)),
+                                  "excess_rel_err": (pq.excess_var_err / (2 * pq.excess * abs(pq.mean))
+                                                     if pq.excess > 0 else math.nan)}
+    return out
+
+
+def _rel_sd_err(a: dict) -> float:
+    """Standard error of excess_rel: from the variance error, or for an unresolved (zero)
+    excess the 1-sigma upper value sqrt(excess_var_err) / |mean|."""
+    if a["excess"] > 0:
+        return a["excess_var_err"] / (2 * a["excess"] * abs(a["mean"]))
+    return math.sqrt(a["excess_var_err"]) / abs(a["mean"])
+
+
+def write_seed_table(states: dict[str, dict], code_ver: str) -> list[dict]:
+    """cohesive_rheology/data/seed_scatter.csv: one row per measured state and quantity, plus
+    the intermediate regime (not measured: taken equal to the quasistatic one, stated)."""
+    import csv
+
+    rows = []
+    for state, res in states.items():
+        if state not in STATE_REGIME or res is None:
+            continue
+        contact, cohesion, regime = STATE_REGIME[state]
+        sc = res["scene"]
+        if state in ("quasistatic", "inertial"):
+            length = f"strain {res['strain']:g}, averages over the last {res['average_strain']:g}"
+            src = "data/dem_error_bars_series.npz (validation/dem_error_bars.py, long runs)"
+        else:
+            length = (f"campaign length: strain {RUN_SETTINGS['strain']:g} (averages over the last "
+                      f"{RUN_SETTINGS['average_strain']:g}) to {RUN_SETTINGS['max_strain']:g} at "
+                      f"target_rel_err {RUN_SETTINGS['target_rel_err']:g}")
+            src = "data/dem_replica_states_series.npz (validation/dem_replica_pooling.py --run)"
+        for q in TABLE_QUANTITIES:
+            a = res["all_replicas"][q]
+            rows.append({
+                "contact": contact, "cohesion": cohesion, "regime": regime, "quantity": q,
+                "rel_var": f"{a['excess_var_raw'] / a['mean'] ** 2:.4g}",
+                "rel_var_err": f"{a['excess_var_err'] / a['mean'] ** 2:.3g}",
+                "rel_sd": f"{a['excess_rel']:.4g}", "rel_sd_err": f"{_rel_sd_err(a):.3g}",
+                "ratio": f"{a['ratio']:.3f}", "ratio_err": f"{a['ratio_err']:.3f}",
+                "n_replicas": a["n_replicas"], "state": state, "phi": sc["phi"],
+                "gamma_hat": sc["gamma_hat"], "bond": sc["bond"], "mu": sc["mu"],
+                "n_particles": sc["n_particles"], "run_length": length,
+                "status": "measured", "source": src, "code_version": code_ver,
+            })
+    for r in [r for r in rows if r["state"] == "quasistatic"]:
+        rows.append({**r, "regime": "intermediate",
+                     "status": "assumed: equal to the quasistatic state (not measured)"})
+    with SEED_TABLE.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--run", action="store_true",
+                    help="run the missing replicas of the new states first (background job)")
+    ap.add_argument("--states", default=",".join(NEW_STATES),
+                    help="new states to run, comma-separated (default: all)")
+    ap.add_argument("--max-replicas", type=int, default=None,
+                    help="at most this many replicas per new state (default N_REPLICAS)")
+    ap.add_argument("--budget", type=float, default=3600.0,
+                    help="CPU seconds after which --run starts no new replica (default 3600)")
+    ap.add_argument("--workdir", type=Path, default=Path("/tmp/dem_replica_states"),
+                    help="engine checkpoints of the replica in flight")
+    args = ap.parse_args(argv)
+    if args.run:
+        states = [s for s in args.states.split(",") if s]
+        bad = [s for s in states if s not in NEW_STATES]
+        if bad:
+            raise SystemExit(f"--states: unknown {bad}; valid: {sorted(NEW_STATES)}")
+        run_campaign(states, args.max_replicas, args.workdir, args.budget)
     t0 = time.perf_counter()
     rng = np.random.default_rng(20261212)
     states = {}
     for state in ("quasistatic", "inertial"):
         states[state] = analyse_state(state, rng)
+    cache = load_state_cache()
+    new_states = {s: analyse_new_state(s, cache) for s in NEW_STATES}
+    new_states = {k: v for k, v in new_states.items() if v is not None}
+    table = write_seed_table({**states, **new_states}, code_version())
     wall = time.perf_counter() - t0
     sha = hashlib.sha256(SERIES.read_bytes()).hexdigest()
     OUT.write_text(json.dumps({
@@ -201,6 +505,17 @@ def main() -> int:
         },
         "partition_seed": 20261212,
         "states": states,
+        "new_states": {
+            "description": ("seed replicas at the campaign's run length, run by "
+                            "validation/dem_replica_pooling.py --run from a frozen snapshot of "
+                            "the engine (package_path_runs, code_version_runs); values as the "
+                            "engine reported them; inhomogeneous replicas kept out (excluded)"),
+            "series": str(STATE_SERIES.relative_to(ROOT)),
+            "series_sha256": (hashlib.sha256(STATE_SERIES.read_bytes()).hexdigest()
+                              if STATE_SERIES.exists() else None),
+            "states": new_states,
+        },
+        "seed_table": {"file": str(SEED_TABLE.relative_to(ROOT)), "rows": len(table)},
         "wall_time_s": wall,
         "machine": platform.platform(),
         "python": sys.version.split()[0],
@@ -230,7 +545,18 @@ def main() -> int:
                       f"{100 * pp['frac_in_band_pooled']:.0f} % (pooled) vs "
                       f"{100 * pp['frac_in_band_single']:.0f} % (single), median ratio "
                       f"{pp['median_ratio_pooled']:.2f} vs {pp['median_ratio_single']:.2f}")
-    print(f"wrote {OUT} ({wall:.1f} s)")
+    for state, res in new_states.items():
+        print(f"== {state} (new), seeds {res['seeds'][0]}-{res['seeds'][-1]} (M = "
+              f"{len(res['seeds'])}, kept out {len(res['excluded'])}), strain "
+              f"{res['strain_run']['min']:.2f}-{res['strain_run']['max']:.2f}, CPU "
+              f"{res['cpu_time_s']:.0f} s")
+        for q in QUANTITIES:
+            a = res["all_replicas"][q]
+            print(f"  {q:13s} mean {a['mean']:10.4g} scatter/within {a['ratio']:5.2f}±"
+                  f"{a['ratio_err']:.2f} P(honest) {a['p_single_honest']:6.3f} seed part "
+                  f"{100 * a['excess_rel']:5.2f}±{100 * _rel_sd_err(a):.2f} % (one run's own "
+                  f"{100 * a['within_err'] / abs(a['mean']):.2f} %)")
+    print(f"wrote {OUT}, {SEED_TABLE} ({wall:.1f} s)")
     return 0
 
 

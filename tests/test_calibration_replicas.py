@@ -1,0 +1,211 @@
+"""Seed replicas and the seed-to-seed error in the calibration (calibration.replica_errors).
+
+One run's blocking error misses the packing-to-packing part of the scatter (docs/dem.md).  The
+calibration pools runs that differ only in the seed (error from their scatter) and adds the
+measured seed-to-seed part to single runs.  These tests pin what is merged, what is refused and
+how the weights change.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytest.importorskip("lmfit")
+
+import cohesive_rheology as cr
+from cohesive_rheology import calibration as cal
+from cohesive_rheology import closures as cl
+from cohesive_rheology.dem import Scene
+
+BASE = cr.parameter_set("hookean-vdw", 0.1)
+ALL_ZERO = {r: (0.0, 0.0) for r in cal.SEED_REGIMES}
+
+
+def row(seed=1, phi=0.64, gamma_hat=1e-3, bond=0.0, p=0.012, pe=2e-4, eta=0.26, ee=3e-3,
+        engine="builtin", **scene):
+    sc = Scene(phi=phi, gamma_hat=gamma_hat, bond=bond, cohesion="vdw" if bond else "none",
+               n_particles=500, seed=seed, **scene).to_dict()
+    return {**sc, "engine": engine, "status": "ok", "homogeneous": True, "pressure": p,
+            "pressure_err": pe, "shear_stress": eta * p, "shear_stress_err": eta * pe,
+            "stress_ratio": eta, "stress_ratio_err": ee, "inertial_number": gamma_hat / p**0.5,
+            "source_file": f"f{seed}.csv"}
+
+
+def frame(rows):
+    return pd.DataFrame(rows, index=[10 * (i + 1) for i in range(len(rows))])
+
+
+def test_pools_exactly_the_seed_replicas():
+    ps = [0.0118, 0.0121, 0.0124, 0.0117]
+    rows = [row(seed=s, p=p) for s, p in zip((1, 2, 3, 4), ps)]
+    rows += [row(seed=1, theta=5e-5),              # other theta: another scene
+             row(seed=2, engine="lammps"),         # other engine
+             row(seed=1, phi=0.63)]                # other phi
+    d = cal.replica_errors(frame(rows), BASE, seed_error=None, min_scatter_replicas=4)
+    assert len(d) == 4
+    pooled = d[d["n_replicas"] > 1]
+    assert len(pooled) == 1
+    r = pooled.iloc[0]
+    assert r.name == 10                          # index of the group's first row
+    assert r["seeds"] == "1,2,3,4" and r["pooled_index"] == "10;20;30;40"
+    assert r["pressure"] == pytest.approx(np.mean(ps))
+    # M = 4 = min_scatter_replicas: the error is the scatter's, std(ddof=1)/sqrt(M)
+    assert r["pressure_err"] == pytest.approx(np.std(ps, ddof=1) / 2)
+    assert r["pressure_err_run"] == pytest.approx(2e-4 / 2)
+    assert r["source_file"] == "f1.csv + f2.csv + f3.csv + f4.csv"
+    single = d[d["n_replicas"] == 1]
+    assert sorted(single.index) == [50, 60, 70]
+    assert (single["pressure_err"] == 2e-4).all()
+
+
+def test_repeated_seed_in_a_group_is_refused():
+    rows = [row(seed=1), row(seed=2), row(seed=2, p=0.013)]
+    with pytest.raises(ValueError, match=r"repeated seed\(s\) \[2\].*same packing"):
+        cal.replica_errors(frame(rows), BASE)
+
+
+def test_pooling_can_be_switched_off():
+    rows = [row(seed=s, p=p) for s, p in zip((1, 2, 3, 4), [0.0118, 0.0121, 0.0124, 0.0117])]
+    d = cal.replica_errors(frame(rows), BASE, pool_seeds=False, seed_error=None)
+    assert len(d) == 4 and (d["n_replicas"] == 1).all()
+
+
+def test_few_replicas_keep_at_least_the_model_error():
+    """M = 2 with nearly equal values: the scatter error (one dof) would be tiny; the error is
+    the model sqrt(mean(e^2) + (s p)^2) / sqrt(M) instead."""
+    rows = [row(seed=1, p=0.01200), row(seed=2, p=0.01201)]
+    s_p = 0.011
+    d = cal.replica_errors(frame(rows), BASE, seed_error={r: (s_p, 0.004) for r in
+                                                          cal.SEED_REGIMES})
+    r = d.iloc[0]
+    model = math.sqrt(2e-4**2 + (s_p * r["pressure"]) ** 2) / math.sqrt(2)
+    assert r["pressure_err"] == pytest.approx(model)
+    # with min_scatter_replicas = 2 the scatter alone
+    d2 = cal.replica_errors(frame(rows), BASE, seed_error=None, min_scatter_replicas=2)
+    assert d2.iloc[0]["pressure_err"] == pytest.approx(np.std([0.012, 0.01201], ddof=1) / 2**0.5)
+    with pytest.raises(ValueError, match="min_scatter_replicas"):
+        cal.replica_errors(frame(rows), BASE, min_scatter_replicas=1)
+
+
+def test_seed_error_adds_in_quadrature_to_single_runs_and_changes_the_weights():
+    rows = [row(seed=1, phi=0.64, p=0.012, pe=2e-4, eta=0.26, ee=3e-3),          # quasistatic
+            row(seed=1, phi=0.55, gamma_hat=1e-2, p=5e-4, pe=1e-5, eta=0.47, ee=4e-3)]  # inertial
+    se = {"quasistatic": (0.011, 0.004), "inertial": (0.02, 0.0),
+          "intermediate": (0.011, 0.004), "cohesive": (0.03, 0.01)}
+    d = cal.replica_errors(frame(rows), BASE, seed_error=se)
+    assert list(d["seed_regime"]) == ["quasistatic", "inertial"]
+    assert d.iloc[0]["pressure_err"] == pytest.approx(math.hypot(2e-4, 0.011 * 0.012))
+    assert d.iloc[0]["stress_ratio_err"] == pytest.approx(math.hypot(3e-3, 0.004 * 0.26))
+    assert d.iloc[1]["pressure_err"] == pytest.approx(math.hypot(1e-5, 0.02 * 5e-4))
+    assert d.iloc[1]["stress_ratio_err"] == pytest.approx(4e-3)
+    assert d.iloc[0]["pressure_err_run"] == 2e-4
+    # the documented log-p weight: 1 / sqrt((e/p)^2 + s_p^2 + rel_floor^2)
+    sig = cal._sigma_log(d, 0.02)
+    assert sig[0] == pytest.approx(math.sqrt((2e-4 / 0.012) ** 2 + 0.011**2 + 0.02**2))
+    off = cal.replica_errors(frame(rows), BASE, seed_error=None)
+    assert list(off["pressure_err"]) == [2e-4, 1e-5]
+    assert cal._sigma_log(off, 0.02)[0] == pytest.approx(math.hypot(2e-4 / 0.012, 0.02))
+
+
+def test_pooled_rows_get_no_extra_seed_error():
+    ps = [0.0118, 0.0121, 0.0124, 0.0117, 0.0122]
+    rows = [row(seed=s, p=p) for s, p in zip(range(1, 6), ps)]
+    d = cal.replica_errors(frame(rows), BASE, seed_error={r: (0.05, 0.05) for r in
+                                                          cal.SEED_REGIMES},
+                           min_scatter_replicas=5)
+    assert d.iloc[0]["pressure_err"] == pytest.approx(np.std(ps, ddof=1) / 5**0.5)
+
+
+def test_measured_table_is_read_and_looked_up_by_regime():
+    t = cal.load_seed_scatter()
+    assert {"quasistatic", "inertial", "intermediate", "cohesive"} <= set(t["regime"])
+    assert {"measured"} <= set(t["status"])
+    qs = t[(t.contact == "hookean") & (t.cohesion == "none") & (t.regime == "quasistatic")
+           & (t.quantity == "pressure")]
+    want = math.sqrt(max(qs["rel_var"].astype(float).mean(), 0.0))
+    reg, sp, _ = cal.seed_scatter(frame([row(phi=0.64)]), BASE)
+    assert reg[0] == "quasistatic" and sp[0] == pytest.approx(want)
+    assert 0.003 < want < 0.03      # ~1 % at N = 500 (docs/dem.md)
+    # Hertz and Rognon points find their own rows or fall back to the Hookean ones
+    reg, sp, se = cal.seed_scatter(frame([row(phi=0.59, bond=1e-3)]), BASE)
+    assert reg[0] == "cohesive" and np.isfinite(sp[0]) and np.isfinite(se[0])
+
+
+def test_bad_seed_error_inputs():
+    d = frame([row(phi=0.64)])
+    with pytest.raises(ValueError, match="no entry for regime 'quasistatic'"):
+        cal.seed_scatter(d, BASE, {"inertial": (0.01, 0.0)})
+    with pytest.raises(ValueError, match=">= 0"):
+        cal.seed_scatter(d, BASE, {r: (-0.01, 0.0) for r in cal.SEED_REGIMES})
+    with pytest.raises(FileNotFoundError, match="seed_error=None"):
+        cal.seed_scatter(d, BASE, "/nonexistent/seed.csv")
+
+
+def test_calibrate_records_pooling_and_seed_option():
+    """A quasistatic fit on synthetic replicas: the pooled groups and the seed values used
+    are in the options; switching both off is recorded too."""
+    true = dataclasses.replace(BASE.published(), alpha_inert=0.05, alpha_coh2=0.02)
+    rng = np.random.default_rng(3)
+    rows = []
+    for phi in (0.62, 0.63, 0.64, 0.65):
+        p0 = float(cl.pressure(phi, 1e-5, 0.0, true))
+        for s in range(1, 5):
+            rows.append(row(seed=s, phi=phi, gamma_hat=1e-5,
+                            p=p0 * (1 + 0.02 * rng.standard_normal()), pe=0.01 * p0))
+    fit = cal.calibrate(frame(rows), true, steps=("quasistatic",), fixed=("phi_c",))
+    assert len(fit.options["pooled"]) == 4
+    assert all(g["n_replicas"] == 4 for g in fit.options["pooled"])
+    assert fit.steps["quasistatic"].n_points == 4
+    assert fit.options["seed_error"] == "measured" and fit.options["pool_seeds"] is True
+    off = cal.calibrate(frame(rows), true, steps=("quasistatic",), pool_seeds=False,
+                        seed_error=None)
+    assert off.steps["quasistatic"].n_points == 16
+    assert off.options["pooled"] == [] and off.options["seed_error"] is None
+
+
+@pytest.mark.parametrize("m, kw", [
+    (10, {"seed_error": None}),                                          # scatter error alone
+    (3, {"seed_error": {r: (0.02, 0.0) for r in cal.SEED_REGIMES}}),      # M < 8: max with model
+])
+def test_synthetic_seed_scatter_coverage(m, kw):
+    """Runs whose reported errors (0.5 %) miss a seed-to-seed scatter of 2 %: pooled replicas
+    give fit errors that cover the true eps at about the nominal rate.  lmfit scales the
+    covariance by the reduced chi-square, so the nominal 1-sigma rate is Student-t's with
+    n - 2 = 6 degrees of freedom, P(|t| < 1) = 0.64.  Single runs with their own errors give a
+    reduced chi-square ~17 ((0.02^2 + 0.005^2) / 0.005^2); with the seed part added, ~1."""
+    from scipy import stats
+
+    true = dataclasses.replace(BASE.published(), alpha_inert=0.05, alpha_coh2=0.02)
+    rng = np.random.default_rng(11)
+    phis = (0.62, 0.625, 0.63, 0.635, 0.64, 0.645, 0.65, 0.66)
+    nominal = 2 * stats.t.cdf(1.0, len(phis) - 2) - 1
+    inside, redchi = 0, []
+    trials = 50
+    for _ in range(trials):
+        rows = []
+        for phi in phis:
+            p0 = float(cl.pressure(phi, 1e-5, 0.0, true))
+            for s in range(1, m + 1):
+                f = 1 + 0.02 * rng.standard_normal() + 0.005 * rng.standard_normal()
+                rows.append(row(seed=s, phi=phi, gamma_hat=1e-5, p=p0 * f, pe=0.005 * p0))
+        df = frame(rows)
+        st = cal.calibrate(df, true, steps=("quasistatic",), rel_floor=0.0,
+                           **kw).steps["quasistatic"]
+        assert st.n_points == len(phis)
+        inside += abs(st.values["eps"] - true.eps) <= st.stderr["eps"]
+        redchi.append(st.redchi)
+    frac = inside / trials
+    assert abs(frac - nominal) < 0.15, (frac, nominal)   # binomial sd ~0.07 at 50 trials
+    assert 0.5 < np.median(redchi) < 1.6
+    # single runs (seed 1 of each phi): own errors only vs with the seed part
+    one = df[df["seed"] == 1]
+    kw1 = {"steps": ("quasistatic",), "rel_floor": 0.0}
+    r_own = cal.calibrate(one, true, seed_error=None, **kw1).steps["quasistatic"].redchi
+    r_seed = cal.calibrate(one, true, seed_error={r: (0.02, 0.0) for r in cal.SEED_REGIMES},
+                           **kw1).steps["quasistatic"].redchi
+    assert r_own > 4 * r_seed
