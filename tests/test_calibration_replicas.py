@@ -209,3 +209,49 @@ def test_synthetic_seed_scatter_coverage(m, kw):
     r_seed = cal.calibrate(one, true, seed_error={r: (0.02, 0.0) for r in cal.SEED_REGIMES},
                            **kw1).steps["quasistatic"].redchi
     assert r_own > 4 * r_seed
+
+
+def test_cli_sweep_replicas_then_calibrate_pools_them(tmp_path, capsys):
+    """`replicas = 3` in a sweep TOML (dry run) -> `calibrate` pools the three seeds of each
+    point; `--no-pool-seeds --seed-error off` fits every run on its own errors."""
+    import argparse
+    import json
+
+    from cohesive_rheology import calibration_cli
+
+    out = tmp_path / "s.csv"
+    toml = tmp_path / "s.toml"
+    toml.write_text(f"""
+name = "rep"
+output = "{out}"
+replicas = 3
+[run]
+strain = 2.0
+average_strain = 1.0
+[scene]
+mu = 0.1
+n_particles = 500
+seed = 1
+[[grid]]
+phi = [0.54, 0.56, 0.58, 0.60, 0.605]
+gamma_hat = [1e-5, 3e-5, 1e-4]
+""")
+    p = argparse.ArgumentParser(prog="cohesive-rheology")
+    calibration_cli.add_cli(p.add_subparsers(dest="cmd", required=True))
+    args = p.parse_args(["sweep", str(toml), "--dry-run", "--workers", "0", "--no-progress",
+                         "--output", str(out)])
+    assert args.func(args) == 0
+    assert "45 run (45 ok, 0 failed)" in capsys.readouterr().out
+    fits = {}
+    for tag, extra in (("pooled", []), ("single", ["--no-pool-seeds", "--seed-error", "off"])):
+        f = tmp_path / f"{tag}.json"
+        args = p.parse_args(["calibrate", str(out), "--steps", "inertial", "--out", str(f),
+                             *extra])
+        assert args.func(args) == 0
+        fits[tag] = json.loads(f.read_text())
+    assert len(fits["pooled"]["options"]["pooled"]) == 15
+    assert {g["seeds"] for g in fits["pooled"]["options"]["pooled"]} == {"1,2,3"}
+    assert fits["single"]["options"]["pooled"] == []
+    assert fits["single"]["options"]["seed_error"] is None
+    n_pooled = fits["pooled"]["steps"]["inertial"]["n_points"]
+    assert fits["single"]["steps"]["inertial"]["n_points"] == 3 * n_pooled

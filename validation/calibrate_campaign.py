@@ -6,7 +6,11 @@
 Inputs: every ``data/dem/*.csv`` (sweep output, good rows only).
 Outputs:
 * ``data/fits/hookean-vdw-mu0.1-N<N>.json`` -- the free fit of each system size N (values,
-  errors, correlations, selections);
+  errors, correlations, selections), with the honest errors (seed replicas pooled, the
+  measured seed-to-seed error added to single runs);
+* ``data/fits/hookean-vdw-mu0.1-N<N>-own-errors.json`` -- the fit as it was before: the runs'
+  own errors (``pool_seeds=False, seed_error=None``), without the replica sweep, for the
+  comparison in the docs;
 * ``data/fits/hookean-vdw-mu<mu>-tableI-completion.json`` (mu = 0.1, 0.3, 0.5) -- alpha_inert
   and alpha_coh2 fitted with the other Table I constants held;
 * ``data/fits/hookean-vdw-mu<mu>-rows.csv`` -- rows for cohesive_rheology/data/parameter_sets.csv
@@ -113,6 +117,21 @@ def failures_table(df: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def replica_failure_note(df: pd.DataFrame) -> str:
+    """How many Rognon Bo* = 1e-2 replicas (replicas-mu0.1) sheared in a band."""
+    r = df[(df["sweep"].isin(REPLICA_SWEEPS)) & (df["cohesion"] == "rognon")
+           & np.isclose(df["bond"].astype(float), 1e-2)]
+    if not len(r):
+        return ""
+    bad = r[r["status"] != "ok"]
+    hv = bad["homogeneity_velocity"].astype(float)
+    rms = f", with velocity-profile rms {hv.min():.2f}-{hv.max():.2f}" if len(bad) else ""
+    return (f"The Rognon Bo* = 1e-2 replicas of `replicas-mu0.1` (phi = 0.59, gamma_hat = "
+            f"1e-3, deep in the cohesive regime, eta ~ 1.1) band in {len(bad)} of {len(r)} "
+            f"seeds{rms}: that state too is close to the instability; the seed statistics keep "
+            "them out")
+
+
 def _ve(fit: cal.CalibrationResult, step: str, name: str) -> str:
     st = fit.steps.get(step)
     if st is None or name not in st.values:
@@ -152,9 +171,20 @@ def summary_lines(free, sizes, comp, n_c) -> list[str]:
     return out
 
 
+def _members(fit: cal.CalibrationResult) -> dict:
+    """index label of a pooled point -> the labels of the rows it pools."""
+    out = {}
+    for g in fit.options.get("pooled", []):
+        labs = [int(x) for x in str(g["index"]).split(";")]
+        out[labs[0]] = labs
+    return out
+
+
 def contributing_files(fit: cal.CalibrationResult, df: pd.DataFrame) -> str:
-    """The data files whose rows entered the steps of ``fit`` (its provenance string)."""
-    idx = sorted({i for st in fit.steps.values() for i in st.points})
+    """The data files whose rows entered the steps of ``fit`` (its provenance string); a
+    pooled point contributes the files of all its replicas."""
+    mem = _members(fit)
+    idx = sorted({j for st in fit.steps.values() for i in st.points for j in mem.get(i, [i])})
     files = sorted(set(df.loc[idx, "source_file"])) if idx else []
     return " + ".join(str(Path(f).relative_to(ROOT)) for f in files) or "<no rows>"
 
@@ -256,6 +286,8 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
 def plateau_check(df: pd.DataFrame) -> str:
     """Rate independence on the cohesive plateau: p at two rates below alpha_4 sqrt(Bo*)."""
     good = cal.good_points(df)
+    good = good[good["contact"] == "hookean"]
+    good = cal.replica_errors(good, cr.parameter_set("hookean-vdw", 0.1), seed_error=None)
     co = good[(good["bond"].astype(float) > 0)
               & (good["gamma_hat"].astype(float) <= 0.1 * np.sqrt(good["bond"].astype(float)))]
     out = []
@@ -292,6 +324,67 @@ def plateau_check(df: pd.DataFrame) -> str:
                       *out])
 
 
+#: the fits of the honest-error comparison.  "before": the calibration as it was, the runs'
+#: own errors and no replica sweep; "seed": the seed-to-seed error added, still without the
+#: replica sweep; the saved fits add the replicas pooled.
+REPLICA_SWEEPS = ("replicas-mu0.1",)
+BEFORE = {"pool_seeds": False, "seed_error": None}
+
+
+def before_path(n: int) -> Path:
+    return FITS / f"hookean-vdw-mu0.1-N{n}-own-errors.json"
+
+
+def seed_table_md() -> str:
+    t = cal.load_seed_scatter()
+    lines = ["| contact | cohesion | regime | quantity | state (phi, gamma_hat, Bo*) | replicas | "
+             "scatter / own error | seed-to-seed sd (%) | status |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for _, r in t.iterrows():
+        if r["quantity"] == "shear_stress":
+            continue
+        lines.append(f"| {r['contact']} | {r['cohesion']} | {r['regime']} | {r['quantity']} | "
+                     f"{r['state']} ({r['phi']:g}, {r['gamma_hat']:g}, {r['bond']:g}) | "
+                     f"{int(r['n_replicas'])} | {r['ratio']:.2f} ± {r['ratio_err']:.2f} | "
+                     f"{100 * r['rel_sd']:.2f} ± {100 * r['rel_sd_err']:.2f} | {r['status']} |")
+    return "\n".join(lines)
+
+
+def honest_comparison(now: dict, seed: dict, before: dict, sizes: list[int]) -> str:
+    """Constants, errors and reduced chi-square: before (own errors, no replica sweep), with
+    the seed-to-seed error, and now (also the replicas pooled)."""
+    lines = ["| N | step (points before / now) | constant | before | + seed-to-seed error | "
+             "now (+ pooled replicas) | shift now - before / error now | error now / before | "
+             "reduced chi-square before / seed / now |", "|---|---|---|---|---|---|---|---|---|"]
+    big = []
+
+    def ve(st, k):
+        if st is None or k not in st.values or st.stderr.get(k) is None:
+            return "-"
+        v, e = cal._fmt(st.values[k], st.stderr[k])
+        return f"{v} ± {e}"
+
+    for n in sizes:
+        for s in cal.STEPS:
+            a, m, b = now[n].steps.get(s), seed[n].steps.get(s), before[n].steps.get(s)
+            if a is None or b is None:
+                continue
+            for k in a.varied:
+                ea, eb = a.stderr.get(k), b.stderr.get(k)
+                if ea is None or eb is None or k not in b.values:
+                    continue
+                shift = (a.values[k] - b.values[k]) / ea
+                if abs(shift) > 1:
+                    big.append(f"N = {n} `{k}` ({shift:+.1f})")
+                rc = f"{b.redchi:.3g} / {m.redchi:.3g} / {a.redchi:.3g}" if m is not None else \
+                    f"{b.redchi:.3g} / - / {a.redchi:.3g}"
+                lines.append(f"| {n} | {s} ({b.n_points} / {a.n_points}) | `{k}` | {ve(b, k)} | "
+                             f"{ve(m, k)} | {ve(a, k)} | {shift:+.2f} | {ea / eb:.2f} | {rc} |")
+    note = ("No constant moves by more than its standard error." if not big else
+            "Moves beyond one standard error: " + ", ".join(big) + ".")
+    return "\n".join(lines) + "\n\n" + note
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--figures", action="store_true", help="also redraw docs/figures/fig*.png")
@@ -307,6 +400,8 @@ def main() -> int:
     counts = good01["n_particles"].astype(int).value_counts()
     sizes = sorted(int(n) for n, c in counts.items() if c >= 10)
     free: dict[int, cal.CalibrationResult] = {}
+    before: dict[int, cal.CalibrationResult] = {}
+    seed_only: dict[int, cal.CalibrationResult] = {}
     for n in sizes:
         files_n = sorted(set(df.loc[df["n_particles"] == n, "source_file"]))
         name = " + ".join(str(Path(f).relative_to(ROOT)) for f in files_n)
@@ -315,6 +410,12 @@ def main() -> int:
         print(fit.summary())
         fit.save(fit_path(n))
         free[n] = fit
+        old_df = df[~df["sweep"].isin(REPLICA_SWEEPS)]
+        before[n] = cal.calibrate(old_df, base, dataset=name, on_missing="skip",
+                                  n_particles=n, **BEFORE)
+        before[n].save(before_path(n))
+        seed_only[n] = cal.calibrate(old_df, base, dataset=name, on_missing="skip",
+                                     n_particles=n)
     # the completion of Table I: the largest N whose inertial and critical steps both worked
     n_c = max((n for n in sizes if {"inertial", "critical"} <= set(free[n].steps)),
               default=sizes[0])
@@ -386,6 +487,13 @@ def main() -> int:
           "4. Standard errors are lmfit's, scaled by the reduced chi-square; a step that the "
           "data cannot constrain is skipped with the reason below (the API raises "
           "`CalibrationError` naming the constants and the runs that would constrain them).",
+          "5. Honest errors (`calibration.replica_errors`, section below): runs that differ only "
+          "in the seed are pooled into one point whose error comes from their scatter "
+          "(`pool_seeds=True`), and a single run's error gets the measured seed-to-seed part "
+          "of its regime added in quadrature (`seed_error=\"measured\"`, from "
+          "`cohesive_rheology/data/seed_scatter.csv`); `--no-pool-seeds` and `--seed-error off`"
+          " (API: `pool_seeds=False`, `seed_error=None`) give the fit on the runs' own errors. "
+          "Seed replicas of a state point: `replicas = n` in the sweep TOML.",
           "",
           "### Your own particles", "",
           "```toml",
@@ -422,7 +530,8 @@ def main() -> int:
           "```", "",
           "## Dataset", "",
           f"Files: {', '.join(f'`{r}`' for r in rel)} (the sweep definitions are the `.toml` "
-          "files beside them).  Hookean contact, e = 0.7, k_t/k_n = 2/7, dt = t_c/50, "
+          "files beside them).  Hookean contact (`replicas-mu0.1` also holds Hertz and Rognon "
+          "replicas, which the Hookean + vdW fits leave out), e = 0.7, k_t/k_n = 2/7, dt = t_c/50, "
           "theta = 4e-5, s_max = d/4, built-in engine, N = "
           + " and ".join(str(n) for n in sorted(set(int(x) for x in df["n_particles"])))
           + ".", "",
@@ -456,10 +565,45 @@ def main() -> int:
           "failure path: its seed 3 bands, seed 4 does not), two Bo* = 1e-2 runs at phi_c(mu) "
           "sheared in a band; both sit just above the 0.08 bound (the homogeneous runs of that "
           "sweep reach 0.03-0.065), which says that strongly cohesive states at phi_c are close "
-          "to the shear-banding instability:", "",
+          "to the shear-banding instability.  "
+          + replica_failure_note(df) + ":", "",
           failures_table(df), "",
           "Rows excluded by `good_points`: "
           + "; ".join(f"N = {n}: {free[n].excluded or 'none'}" for n in sizes) + ".", "",
+          "## Honest errors: seed replicas and the seed-to-seed part", "",
+          "One run's blocking error sees the time fluctuations of its own packing only; "
+          "packings of one state differ by more (`docs/dem.md`, \"Standard errors: are they "
+          "honest?\").  Before the steps, the calibration pools the runs that differ only in "
+          "the seed (every Scene field but the seed equal, same engine) into one point with "
+          "`dem.replicas.pool_replicas`: the replica mean and, as its error, std(ddof=1)/sqrt(M)"
+          " from the scatter; below 8 replicas the larger of that and the model error "
+          "sqrt(mean(e_i^2) + (s x)^2)/sqrt(M) (the scatter of few values is too noisy to "
+          "weight a fit: `tests/test_calibration_replicas.py`).  Every single run gets the "
+          "seed-to-seed relative sd s of its regime (arg-max of Eq. 10 under Table I) added in "
+          "quadrature to its p and eta errors, so its log-p weight is "
+          "1/sqrt((e/p)^2 + s_p^2 + rel_floor^2).  The values, measured with seed replicas "
+          "(`validation/dem_replica_pooling.py`, N = 500; the intermediate regime is not "
+          "measured and takes the quasistatic value; Hertz and Rognon points fall back to the "
+          "Hookean values of a regime they lack):", "",
+          seed_table_md(), "",
+          "Pooled points: " + "; ".join(
+              f"N = {n}: " + (", ".join(
+                  f"{g['n_replicas']} replicas (seeds {g['seeds'].split(',')[0]}, "
+                  f"{g['seeds'].split(',')[1]}, ...)" for g in free[n].options['pooled'])
+                  if free[n].options.get('pooled') else "none")
+              for n in sizes) + ".  The seed-to-seed values used (s_p, s_eta) "
+          "by regime: " + "; ".join(
+              f"N = {n}: " + ", ".join(f"{k} {100 * v[0]:.2g} %, {100 * v[1]:.2g} %" for k, v in
+                                       free[n].options.get('seed_rel_by_regime', {}).items())
+              for n in sizes) + ".", "",
+          "What the honest errors change.  *Before*: the calibration as it was (the runs' own "
+          "errors, `pool_seeds=False, seed_error=None`, without the `replicas-mu0.1` sweep; "
+          "saved as `data/fits/hookean-vdw-mu0.1-N<N>-own-errors.json`); *+ seed-to-seed "
+          "error*: the same data with the measured seed part added to every run; *now*: also "
+          "the replica sweep, pooled with the seed-1 runs of the same scenes (the fits in "
+          "`data/fits/hookean-vdw-mu0.1-N<N>.json`).  Shift in units of the standard error "
+          "now:", "",
+          honest_comparison(free, seed_only, before, sizes), "",
           "## Summary", "",
           *summary_lines(free, sizes, comp, n_c),
           *[f"- Table I completed (mu = {mu:g}, other constants held): alpha_inert = "

@@ -457,6 +457,26 @@ def write_seed_table(states: dict[str, dict], code_ver: str) -> list[dict]:
     return rows
 
 
+SWEEP_CSV = ROOT / "data" / "dem" / f"{SWEEP_NAME}.csv"
+
+
+def write_sweep_csv(cache: dict[str, dict]) -> int:
+    """``data/dem/replicas-mu0.1.csv``: the sweep rows of every cached new-state replica (the
+    format of :func:`cohesive_rheology.sweep.run_sweep`; ``data/dem/replicas-mu0.1.toml`` lists
+    the same points, so ``cohesive-rheology sweep data/dem/replicas-mu0.1.toml --list`` shows
+    them done).  The calibration pools them with the seed-1 rows of the same scenes."""
+    from cohesive_rheology.sweep import _write_rows
+
+    rows = [cache[k]["row"] for k in sorted(cache, key=lambda k: (cache[k]["state"],
+                                                                  cache[k]["seed"]))
+            if "row" in cache[k]
+            and cache[k]["scene"] == NEW_STATES[cache[k]["state"]].replace(
+                seed=cache[k]["seed"]).to_dict()]
+    if rows:
+        _write_rows(SWEEP_CSV, rows)
+    return len(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--run", action="store_true",
@@ -485,6 +505,7 @@ def main(argv: list[str] | None = None) -> int:
     new_states = {s: analyse_new_state(s, cache) for s in NEW_STATES}
     new_states = {k: v for k, v in new_states.items() if v is not None}
     table = write_seed_table({**states, **new_states}, code_version())
+    n_csv = write_sweep_csv(cache)
     wall = time.perf_counter() - t0
     sha = hashlib.sha256(SERIES.read_bytes()).hexdigest()
     OUT.write_text(json.dumps({
@@ -516,6 +537,7 @@ def main(argv: list[str] | None = None) -> int:
             "states": new_states,
         },
         "seed_table": {"file": str(SEED_TABLE.relative_to(ROOT)), "rows": len(table)},
+        "sweep_csv": {"file": str(SWEEP_CSV.relative_to(ROOT)), "rows": n_csv},
         "wall_time_s": wall,
         "machine": platform.platform(),
         "python": sys.version.split()[0],
