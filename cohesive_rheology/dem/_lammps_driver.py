@@ -11,10 +11,14 @@ commands.  After each chunk it
 * counts the contacts of this rank in the extension and compression quadrants from the local
   array of ``compute pair/local dx dz`` (appended to ``fabric.<rank>.dat``; summed over ranks
   afterwards), and
-* with ``target_rel_err``, reads the time series that ``fix ave/time`` wrote and stops when the
-  relative standard errors of p and tau (blocking) are below the target.  All ranks read the
-  same rows of the same file (they wait until it holds the samples up to the current step), so
-  they reach the same decision without any communication of their own.
+* with ``target_rel_err`` or ``transient="auto"``, reads the time series that ``fix ave/time``
+  wrote and applies the built-in engine's stop rule (:func:`.result.stop_check`: relative
+  standard errors of p and tau below the target, and with ``"auto"`` a stationary window), at
+  the first chunk past ``min_steps`` and then on the built-in engine's schedule
+  (:func:`.result.check_due`, every 5-10 % of the samples: the error analysis costs 10-25 ms a
+  call).  All ranks read the same rows of the same file (they wait until it holds the samples
+  up to the current step), so they reach the same decision without any communication of their
+  own.
 
 Rank 0 writes ``status.json`` (steps, wall times) at the end.
 """
@@ -136,7 +140,8 @@ def drive(cfg: dict[str, Any], *, mpi: bool = False) -> dict[str, Any]:
     cfg : dict
         ``workdir``, ``min_steps`` (steps of ``strain``), ``max_steps``, ``chunk_steps``,
         ``sample_every``, ``dt``, ``gdot``, ``transient_steps`` (discarded before averaging),
-        ``target_rel_err`` (or None), ``progress`` (bool).
+        ``target_rel_err`` (or None), ``transient`` ("fixed" or "auto"; default "fixed"),
+        ``progress`` (bool).
     mpi : bool
         Running under ``mpiexec``: finalize MPI at the end.
 
@@ -144,7 +149,7 @@ def drive(cfg: dict[str, Any], *, mpi: bool = False) -> dict[str, Any]:
     -------
     dict
         The status also written to ``status.json`` by rank 0: ``steps``, ``prep_wall``,
-        ``shear_wall``, ``stopped_by``.
+        ``shear_wall``, ``stopped_by``, ``checks`` (stop-rule evaluations).
     """
     from ._lammps_deck import DECK_FILE, TS_COLUMNS, TS_FILE
     from ._lammps_lib import load_lammps
@@ -184,7 +189,7 @@ def _shear_loop(
     ts_file: str,
     ts_columns: tuple[str, ...],
 ) -> dict[str, Any]:
-    from .result import block_average
+    from .result import check_due, stop_check
 
     min_steps = int(cfg["min_steps"])
     max_steps = int(cfg["max_steps"])
@@ -192,7 +197,11 @@ def _shear_loop(
     ns = int(cfg["sample_every"])
     strain_per_step = float(cfg["dt"]) * float(cfg["gdot"])
     target = cfg.get("target_rel_err")
+    mode = cfg.get("transient", "fixed")
+    open_ended = target is not None or mode == "auto"
     transient = int(cfg["transient_steps"])
+    n_checked: int | None = None  # samples at the last chunk past min_steps
+    checks = 0
     reader = _TailReader(workdir / ts_file)
     i_pxx, i_pzz, i_pxz = 1, 3, 1 + ts_columns.index("pxz")
     i_dmin = 1 + ts_columns.index("min_dist")
@@ -264,14 +273,19 @@ def _shear_loop(
                     bar.set_postfix_str(f"p={p_now:.3g}")
                 bar.refresh()
             if steps >= min_steps:
-                if target is None:
+                if not open_ended:
                     break
-                win = arr[arr[:, 0] >= transient]
-                if win.shape[0] >= 16:
-                    p = block_average(win[:, 1:4].mean(axis=1))
-                    tau = block_average(-win[:, i_pxz])
-                    if p.rel_err < target and tau.rel_err < target:
-                        stopped_by = "target_rel_err"
+                n_rows = arr.shape[0]
+                due = n_checked is None or check_due(n_rows, n_checked)
+                n_checked = n_rows
+                if due and (arr[:, 0] >= transient).sum() >= 16:
+                    checks += 1
+                    stop, why, _ = stop_check(
+                        arr[:, 0] * strain_per_step, arr[:, 1:4].mean(axis=1), -arr[:, i_pxz],
+                        transient_strain=transient * strain_per_step, target_rel_err=target,
+                        transient=mode)
+                    if stop:
+                        stopped_by = why
                         break
                 if steps >= max_steps:
                     stopped_by = "max_strain"
@@ -279,7 +293,8 @@ def _shear_loop(
         fab.close()
         if bar is not None:
             bar.close()
-    return {"steps": steps, "shear_wall": time.perf_counter() - t0, "stopped_by": stopped_by}
+    return {"steps": steps, "shear_wall": time.perf_counter() - t0, "stopped_by": stopped_by,
+            "checks": checks}
 
 
 def _main(argv: list[str]) -> int:

@@ -21,7 +21,8 @@ import numpy as np
 
 from . import _kernels as K
 from . import observables as obs
-from .result import ShearResult, block_average, code_version, result_from_samples
+from .result import (TRANSIENT_MODES, ShearResult, check_due, code_version, result_from_samples,
+                     stop_check)
 from .scene import Scene
 
 __all__ = [
@@ -518,21 +519,8 @@ def _series(rows: list[dict[str, Any]], keys: tuple[str, ...] | None = None
     return {k: np.array([r[k] for r in rows]) for k in (rows[0] if keys is None else keys)}
 
 
-def _check_due(n_rows: int) -> bool:
-    """Whether the ``target_rel_err`` check runs after ``n_rows`` samples.
-
-    Every 10 samples up to 200, then every 5-10 % of the samples (the interval doubles with each
-    doubling of the series), so that the error analysis (10-25 ms per call) costs a bounded
-    fraction of a run, at the price of stopping up to 10 % (typically 4 %) later than needed.
-    A function of ``n_rows`` alone: a resumed run checks at the same samples as an uninterrupted
-    one.
-    """
-    if n_rows < 10:
-        return False
-    k = 10
-    while n_rows >= 20 * k:
-        k *= 2
-    return n_rows % k == 0
+#: The stop-rule schedule, shared with the LAMMPS driver (:func:`.result.check_due`).
+_check_due = check_due
 
 
 def run_builtin(
@@ -550,6 +538,7 @@ def run_builtin(
     sample_every: int | None = None,
     n_samples_target: int = 1000,
     acc_every: int = 4,
+    transient: str = "fixed",
     _interrupt_at_strain: float | None = None,
 ) -> ShearResult:
     """Run ``scene`` with the built-in engine (see :func:`cohesive_rheology.dem.run`).
@@ -564,6 +553,10 @@ def run_builtin(
     acc_every : int
         Stresses of Eq. (5) are averaged over every ``acc_every``-th step of each sampling
         interval (default 4: the stress is correlated over a collision time, ~50 steps).
+    transient : {"fixed", "auto"}
+        Window rule (see :func:`cohesive_rheology.dem.run`): with ``"auto"`` the run goes on
+        past ``strain``, up to ``max_strain``, until the window chosen by
+        :func:`.result.choose_window` is stationary (and ``target_rel_err`` is met).
     _interrupt_at_strain : float, optional
         Test hook: write a checkpoint and raise :class:`RunInterrupted` once this strain is passed.
     """
@@ -573,8 +566,11 @@ def run_builtin(
     if scene.box_length < 2.0 * (scene.r_cut + skin):
         raise ValueError(f"box {scene.box_length:.3f} d too small for interaction range plus skin "
                          f"{scene.r_cut + skin:.3f} d; use more particles or a smaller skin")
-    limit = strain if target_rel_err is None else (max_strain if max_strain is not None else 4.0 * strain)
-    transient = strain - average_strain
+    if transient not in TRANSIENT_MODES:
+        raise ValueError(f"transient must be one of {TRANSIENT_MODES}, got {transient!r}")
+    open_ended = target_rel_err is not None or transient == "auto"
+    limit = (max_strain if max_strain is not None else 4.0 * strain) if open_ended else strain
+    t_min = strain - average_strain  # minimum transient
     dt = scene.dt
     steps_total = int(math.ceil(limit * scene.steps_per_strain))
     if sample_every is None:
@@ -644,15 +640,19 @@ def run_builtin(
                 _save_checkpoint(ckpt, state, rows, _meta(prep_time, wall_before + now - t_wall0,
                                                           sample_every))
                 raise RunInterrupted(f"interrupted at strain {state.strain:.4g}")
-            if target_rel_err is not None and state.strain >= strain - 1e-12 and _check_due(len(rows)):
-                ser = _series(rows, ("strain", "stress"))  # profiles are not needed here
-                sel = ser["strain"] >= transient
-                pt = np.trace(ser["stress"][sel], axis1=1, axis2=2) / 3.0
-                bp = block_average(pt)
-                bt = block_average(-ser["stress"][sel, 0, 2])
-                if bp.rel_err < target_rel_err and bt.rel_err < target_rel_err:
-                    stop_reason = "target_rel_err"
-                    break
+            if open_ended and rows and state.strain >= strain - 1e-12:
+                # first at the sample that reaches `strain`, then on the shared schedule (both
+                # functions of the rows alone: a resumed run stops where an uninterrupted one does)
+                first = len(rows) < 2 or rows[-2]["strain"] < strain - 1e-12
+                if first or _check_due(len(rows)):
+                    ser = _series(rows, ("strain", "stress"))  # profiles are not needed here
+                    stop, why, _ = stop_check(
+                        ser["strain"], np.trace(ser["stress"], axis1=1, axis2=2) / 3.0,
+                        -ser["stress"][:, 0, 2], transient_strain=t_min,
+                        target_rel_err=target_rel_err, transient=transient)
+                    if stop:
+                        stop_reason = why
+                        break
     finally:
         if bar is not None:
             bar.close()
@@ -660,7 +660,9 @@ def run_builtin(
     wall = wall_before + time.perf_counter() - t_wall0
     if ckpt is not None:
         _save_checkpoint(ckpt, state, rows, _meta(prep_time, wall, sample_every))
-    avg = state.strain - transient
+    if stop_reason == "strain" and open_ended and state.strain > strain + 1e-9:
+        stop_reason = "max_strain"
+    avg = state.strain - t_min
     extra = {
         "prep_time": prep_time,
         "rebuilds": state.rebuilds,
@@ -678,6 +680,7 @@ def run_builtin(
     res = result_from_samples(
         scene, _series(rows), average_strain=avg, steps=state.steps, wall_time=wall,
         shear_wall_time=shear_wall if steps_this > 0 else None, engine="builtin", extra=extra,
+        transient=transient,
     )
     if steps_this > 0:
         res.particle_steps_per_s = scene.n_particles * steps_this / shear_wall

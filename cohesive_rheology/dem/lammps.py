@@ -60,7 +60,7 @@ from ._lammps_lib import (
     load_lammps,
     mpiexec_path,
 )
-from .result import ShearResult, code_version, result_from_samples
+from .result import TRANSIENT_MODES, ShearResult, code_version, result_from_samples
 from .scene import Scene, check_run_lengths
 
 __all__ = [
@@ -205,6 +205,7 @@ def run_lammps(
     skin: float = 0.1,
     chunk_strain: float | None = None,
     timeout: float | None = None,
+    transient: str = "fixed",
     **kw: Any,
 ) -> ShearResult:
     """Run ``scene`` in LAMMPS and return a :class:`ShearResult` with ``engine="lammps"``.
@@ -227,9 +228,13 @@ def run_lammps(
         after ``strain``; the transient ``strain - average_strain`` is always discarded),
         up to ``max_strain``.
     max_strain : float, optional
-        Upper bound with ``target_rel_err`` (default ``4 * strain``).
+        Upper bound with ``target_rel_err`` or ``transient="auto"`` (default ``4 * strain``).
     progress : bool
         tqdm progress bar with strain, running p and eta.
+    transient : {"fixed", "auto"}
+        Window rule, as for the built-in engine (:func:`cohesive_rheology.dem.run`): with
+        ``"auto"`` the start of the window moves by the MSER rule when it drifts, and the run
+        goes on (up to ``max_strain``) until the window is stationary.
     quiet : bool
         Same as ``progress=False``.
     preparation : {"builtin", "lammps"}
@@ -267,11 +272,14 @@ def run_lammps(
         raise ValueError(f"ranks must be a positive integer, got {ranks!r}")
     if target_rel_err is not None and not target_rel_err > 0:
         raise ValueError(f"target_rel_err must be > 0 or None, got {target_rel_err}")
+    if transient not in TRANSIENT_MODES:
+        raise ValueError(f"transient must be one of {TRANSIENT_MODES}, got {transient!r}")
+    open_ended = target_rel_err is not None or transient == "auto"
     if max_strain is None:
-        max_strain = 4.0 * strain if target_rel_err is not None else strain
+        max_strain = 4.0 * strain if open_ended else strain
     if max_strain < strain:
         raise ValueError(f"max_strain must be >= strain={strain}, got {max_strain}")
-    if target_rel_err is None:
+    if not open_ended:
         max_strain = strain
     if chunk_strain is not None and not chunk_strain > 0:
         raise ValueError(f"chunk_strain must be > 0, got {chunk_strain}")
@@ -308,6 +316,7 @@ def run_lammps(
         "gdot": scene.shear_rate,
         "transient_steps": transient_steps,
         "target_rel_err": target_rel_err,
+        "transient": transient,
         "progress": progress,
     }
     (workdir / CONFIG_FILE).write_text(json.dumps(cfg, indent=1))
@@ -328,6 +337,7 @@ def run_lammps(
         average_strain=average_strain,
         transient_steps=transient_steps,
         wall=wall,
+        transient=transient,
     )
     extra = dict(res.extra)
     extra.update(
@@ -340,6 +350,7 @@ def run_lammps(
             "sample_every": ns,
             "skin": skin,
             "stopped_by": status.get("stopped_by", "strain"),
+            "stop_checks": status.get("checks"),
         }
     )
     for k in ("table_rel_err", "table_points"):
@@ -352,7 +363,8 @@ def run_lammps(
     return dataclasses.replace(res, extra=extra)
 
 
-def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float) -> ShearResult:
+def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float,
+                    transient: str = "fixed") -> ShearResult:
     """:class:`ShearResult` of a deck that was run by hand (``lmp -in in.lammps``, ``srun ...``).
 
     Parameters
@@ -363,6 +375,8 @@ def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float)
         The deck's directory, holding ``timeseries.dat`` and ``profiles.dat`` and ``log.lammps``.
     average_strain : float
         Strain at the end of the run over which to average (> 0).
+    transient : {"fixed", "auto"}
+        Window rule (:func:`cohesive_rheology.dem.result.choose_window`).
 
     Notes
     -----
@@ -402,6 +416,7 @@ def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float)
         average_strain=average_strain,
         transient_steps=transient_steps,
         wall=loop,
+        transient=transient,
     )
     extra = dict(
         res.extra,
@@ -467,6 +482,7 @@ def _collect(
     average_strain: float,
     transient_steps: int,
     wall: float,
+    transient: str = "fixed",
 ) -> ShearResult:
     """Read the LAMMPS output files and build the :class:`ShearResult`."""
     ts = read_timeseries(workdir / TS_FILE)
@@ -513,6 +529,7 @@ def _collect(
         wall_time=wall,
         shear_wall_time=float(status["shear_wall"]),
         engine="lammps",
+        transient=transient,
     )
     # contact fabric by quadrant (Fig. 5), summed over ranks, averaged over the window
     fab = None
@@ -522,7 +539,8 @@ def _collect(
             fab = a if fab is None else _add_fabric(fab, a)
     z_ext = z_com = math.nan
     if fab is not None:
-        sel = fab[:, 0] >= transient_steps
+        # the window the result averaged over (later than transient_steps if "auto" moved it)
+        sel = fab[:, 0] * scene.dt * scene.shear_rate >= res.transient_strain - 1e-12
         if sel.any():
             z_ext = float(2.0 * fab[sel, 1].mean() / n)
             z_com = float(2.0 * fab[sel, 2].mean() / n)

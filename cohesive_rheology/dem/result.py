@@ -31,6 +31,15 @@ from .scene import Scene
 __all__ = [
     "BlockAverage",
     "block_average",
+    "DriftTest",
+    "drift_test",
+    "mser_truncation",
+    "WindowChoice",
+    "choose_window",
+    "check_due",
+    "stop_check",
+    "DRIFT_Z",
+    "TRANSIENT_MODES",
     "integrated_time",
     "ratio_average",
     "homogeneity",
@@ -93,6 +102,10 @@ class BlockAverage:
     method : str
         ``"blocking"`` (plateau of the blocking curve, long series) or ``"model"`` (fit of the
         expected blocking curve, short series), ``"naive"`` for fewer than 8 samples.
+    correlation : tuple of float or None
+        The correlation model fitted to the blocking curve, ``(T, beta, omega)`` of
+        ``rho(t) = exp(-(t/T)^beta) cos(omega t / T)`` with ``T`` in samples (None for
+        ``"naive"`` and constant series).  :func:`drift_test` uses it, scaled to ``sem``.
     """
 
     mean: float
@@ -102,6 +115,7 @@ class BlockAverage:
     n_eff: float
     converged: bool
     method: str = "blocking"
+    correlation: tuple[float, float, float] | None = None
 
     @property
     def rel_err(self) -> float:
@@ -156,7 +170,8 @@ def _kww_var_of_means(t_rel: float, beta: float, lengths: np.ndarray, n: int,
 
 
 def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
-               integrated: float, oscillating: bool = False) -> tuple[float, float]:
+               integrated: float, oscillating: bool = False
+               ) -> tuple[float, float, tuple[float, float, float]]:
     """Standard error from a correlation model fitted to the blocking curve.
 
     For a stationary series with autocovariance ``c(t) = sigma^2 rho(t)`` the blocking
@@ -171,7 +186,8 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
     With ``oscillating`` the model has a factor ``cos(omega t / T)`` (``0 <= omega <= 3``)
     for series with an anticorrelated lobe, such as the linearised stress ratio.
 
-    Returns ``(sem, tau_int)`` with ``tau_int = n sem^2 / sigma^2`` in samples.
+    Returns ``(sem, tau_int, (T, beta, omega))`` with ``tau_int = n sem^2 / sigma^2`` in
+    samples and the fitted shape of ``rho``.
     """
     from scipy.optimize import least_squares
 
@@ -219,7 +235,8 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
     sig2 = math.exp(p[0])
     vn = float(_kww_var_of_means(t_rel, beta, np.array([n]), n, om)[0])
     sem2 = sig2 * vn
-    return math.sqrt(sem2), n * sem2 / var0 if var0 > 0 else 1.0
+    return (math.sqrt(sem2), n * sem2 / var0 if var0 > 0 else 1.0,
+            (float(t_rel), float(beta), float(om)))
 
 
 def block_average(x: np.ndarray, *, oscillating: bool = False) -> BlockAverage:
@@ -296,13 +313,13 @@ def block_average(x: np.ndarray, *, oscillating: bool = False) -> BlockAverage:
     sem_block = float(sem_levels[level] * math.sqrt(bs[level] * ls[level] / n0))
     tau = integrated_time(x)
     sem_block = max(sem_block, math.sqrt(var0 * tau / n0))
-    sem, tau_model = _model_sem(x, ls, bs, s2, tau, oscillating)
+    sem, tau_model, corr = _model_sem(x, ls, bs, s2, tau, oscillating)
     converged = converged and n0 >= 50 * max(tau, tau_model)
     if converged:  # long enough after all: the plateau, model-free
         sem = sem_block
     n_eff = var0 / sem**2 if sem > 0 else float(n0)
     return BlockAverage(mean, float(sem), n0, int(level), float(n_eff), bool(converged),
-                        "blocking" if converged else "model")
+                        "blocking" if converged else "model", corr)
 
 
 def integrated_time(x: np.ndarray, c: float = 5.0) -> float:
@@ -356,7 +373,332 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
     r = float(num.mean() / dm) if dm != 0 else math.nan
     lin = (block_average((num - r * den) / dm, oscillating=True) if dm != 0
            else block_average(num))
-    return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged, lin.method)
+    return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged, lin.method,
+                        lin.correlation)
+
+
+# ---------------------------------------------------------------------------- stationarity
+#: Two-sided critical |z| of :func:`drift_test`: a window whose drift z-score exceeds it is
+#: not stationary.  3 is the 0.27 % level of a Gaussian; the z-scores of windows only 8-50
+#: correlation times long have heavier tails (their error is itself uncertain by ~30 %), so the
+#: measured false-alarm rate is 5 % (8 correlation times) to 1.3-1.8 % (17-50) per quantity on
+#: AR(1) series; a run's verdict tests p and tau (``tests/test_dem_transient.py``, docs/dem.md).
+DRIFT_Z = 3.0
+#: Fractions of the window compared by :func:`drift_test` (Geweke 1992: first 10 %, last 50 %).
+DRIFT_FIRST = 0.1
+DRIFT_LAST = 0.5
+#: Batch size (samples) of the MSER truncation rule (MSER-5, White et al. 2000).
+MSER_BATCH = 5
+#: Transient modes of ``run`` and :func:`choose_window`.
+TRANSIENT_MODES = ("fixed", "auto")
+
+
+@dataclass(frozen=True)
+class DriftTest:
+    """Geweke-type stationarity test of an averaging window (see :func:`drift_test`).
+
+    Attributes
+    ----------
+    delta : float
+        ``mean(last part) - mean(first part)`` (units of the series).
+    delta_err : float
+        Standard error of ``delta`` for a stationary series with the correlation fitted to the
+        blocking curve of the whole window (covariance of the two parts included).
+    z : float
+        ``delta / delta_err`` (nan when not tested).
+    rel : float
+        ``delta / |mean|`` of the whole window: the relative drift.
+    p_value : float
+        Two-sided Gaussian p-value of ``z``.
+    stationary : bool or None
+        ``|z| <= z_crit``; None when the window is too short to test (fewer than 16 samples).
+    """
+
+    delta: float
+    delta_err: float
+    z: float
+    rel: float
+    p_value: float
+    stationary: bool | None
+
+
+def _pair_sums(corr: tuple[float, float, float], lengths: np.ndarray, n: int) -> np.ndarray:
+    """``S(m) = sum_{i,j < m} rho(|i - j|) = m^2 Var(mean of m) / sigma^2`` for each ``m`` in
+    ``lengths`` (0 allowed), for the correlation ``corr = (T, beta, omega)``."""
+    t_rel, beta, om = corr
+    m = np.asarray(lengths, dtype=int)
+    out = np.zeros(m.shape)
+    pos = m > 0
+    if pos.any():
+        v = _kww_var_of_means(t_rel, beta, m[pos], max(n, 2), om)
+        out[pos] = m[pos].astype(float) ** 2 * v
+    return out
+
+
+def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT_LAST,
+               z_crit: float = DRIFT_Z) -> DriftTest:
+    """Is the window stationary?  Geweke's comparison of its first and last parts.
+
+    Geweke's (1992) diagnostic compares the mean of the first ``first`` (10 %) of a series with
+    that of the last ``last`` (50 %): ``z = (mean_B - mean_A) / sqrt(Var(mean_A) + Var(mean_B)
+    - 2 Cov)``, standard normal for a stationary series.  Geweke estimates each variance from
+    the spectral density at zero frequency of its own part, which needs parts many correlation
+    times long; the DEM's 2-strain windows hold only 7-16.  Here the variances and the
+    covariance come from the correlation model that :func:`block_average` fits to the blocking
+    curve of the window after its first part, less its least-squares linear trend
+    (``rho(t) = exp(-(t/T)^beta) cos(omega t/T)``, scaled to reproduce that part's standard
+    error): for contiguous parts ``A = [0, a)``, ``B = [b, n)``, with
+    ``S(m) = sum_{i,j<m} rho(|i-j|)``,
+    ``Cov(sum_A, sum_B) = sigma^2 [S(n) - S(b) - S(n - a) + S(b - a)] / 2``.  Without these
+    two precautions the drift inflates the error it is measured against: the fit reads a trend
+    as a long correlation time, and a 20 % smooth drift over the window on 2 % noise gave
+    ``|z| = 2-3`` (not flagged); now ``|z| = 8-19``.
+
+    False alarms on stationary AR(1) series at the default ``z_crit = 3`` (0.27 % for a
+    Gaussian z): 5 % for windows 8 correlation times long, 1.3-1.8 % for 17-50, 0.7 % for 200
+    (the error the drift is measured against is itself estimated, and the detrending lowers it
+    a little, so z has heavier tails than a Gaussian for short windows;
+    ``tests/test_dem_transient.py``, docs/dem.md).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        Equally spaced samples of the averaging window.
+    first, last : float
+        Fractions of the window at its start and end that are compared, ``first + last <= 1``.
+    z_crit : float
+        Two-sided critical value (default :data:`DRIFT_Z`).
+
+    Returns
+    -------
+    DriftTest
+
+    References
+    ----------
+    J. Geweke, in Bayesian Statistics 4, eds. J. M. Bernardo et al. (Oxford, 1992), p. 169.
+    """
+    if not (0 < first < 1 and 0 < last < 1 and first + last <= 1 + 1e-12):
+        raise ValueError(f"first and last must be in (0, 1) with first + last <= 1, got "
+                         f"first={first}, last={last}")
+    if not z_crit > 0:
+        raise ValueError(f"z_crit must be > 0, got {z_crit}")
+    x = np.asarray(x, dtype=float).ravel()
+    n = x.size
+    nan = math.nan
+    if n < 16:
+        return DriftTest(nan, nan, nan, nan, nan, None)
+    a = max(1, int(round(first * n)))
+    nb = max(1, int(round(last * n)))
+    b = n - nb
+    if b < a:
+        b = a
+        nb = n - b
+    delta = float(x[b:].mean() - x[:a].mean())
+    mean = float(x.mean())
+    rel = delta / abs(mean) if mean != 0 else nan
+    # the reference for the error: the window after its first part, less its linear trend
+    r = x[a:]
+    tt = np.arange(r.size, dtype=float)
+    ref = block_average(r - np.polyval(np.polyfit(tt, r, 1), tt))
+    if ref.correlation is None or not ref.sem > 0:
+        exact = delta == 0.0
+        return DriftTest(delta, 0.0, 0.0 if exact else math.inf, rel, 1.0 if exact else 0.0, exact)
+    sums = _pair_sums(ref.correlation, np.array([n, a, nb, b, n - a, b - a]), n)
+    s_n, s_a, s_b, s_nb, s_na, s_ba = sums
+    sig2 = ref.sem**2 * (n - a) ** 2 / s_na  # the model scaled to the reference's error
+    cov = 0.5 * (s_n - s_nb - s_na + s_ba)
+    var = sig2 * (s_a / a**2 + s_b / nb**2 - 2.0 * cov / (a * nb))
+    err = math.sqrt(max(var, 0.0))
+    z = delta / err if err > 0 else (0.0 if delta == 0 else math.copysign(math.inf, delta))
+    pval = math.erfc(abs(z) / math.sqrt(2.0))
+    return DriftTest(delta, err, float(z), rel, float(pval), bool(abs(z) <= z_crit))
+
+
+def mser_truncation(x: np.ndarray, *, batch: int = MSER_BATCH, max_frac: float = 0.5) -> int:
+    """Truncation point of the MSER rule: the number of initial samples to discard.
+
+    White's (1997) marginal standard error rule chooses the truncation ``d`` that minimises
+    ``MSER(d) = sum_{j >= d} (y_j - mean(y_d..))^2 / (k - d)^2``, the squared standard error of
+    the mean of what remains if the remaining samples were independent; MSER-5 (White, Cobb &
+    Spratt 2000) applies it to the means ``y_j`` of batches of 5 samples.  The bias of a
+    transient raises the spread; discarding data raises ``1/(k - d)``: the minimum balances the
+    two.  As usual, ``d`` is searched in the first ``max_frac`` (half) of the series only (the
+    statistic is erratic near the end).
+
+    Parameters
+    ----------
+    x : array_like, shape (n,)
+        The series from the earliest admissible start.
+    batch : int
+        Batch size (samples), >= 1.
+    max_frac : float
+        Largest fraction of the series that may be discarded, in (0, 1).
+
+    Returns
+    -------
+    int
+        Samples to discard (a multiple of ``batch``; 0 for series shorter than 4 batches).
+
+    References
+    ----------
+    K. P. White Jr., Simulation 69, 323 (1997); K. P. White Jr., M. J. Cobb and S. C. Spratt,
+    Proc. 2000 Winter Simulation Conference, p. 755.
+    """
+    if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1:
+        raise ValueError(f"batch must be a positive integer, got {batch!r}")
+    if not 0 < max_frac < 1:
+        raise ValueError(f"max_frac must be in (0, 1), got {max_frac}")
+    x = np.asarray(x, dtype=float).ravel()
+    k = x.size // batch
+    if k < 4:
+        return 0
+    y = x[: k * batch].reshape(k, batch).mean(axis=1)
+    # tail sums from each d: S1(d) = sum_{j>=d} y_j, S2(d) = sum_{j>=d} y_j^2
+    s1 = np.cumsum(y[::-1])[::-1]
+    s2 = np.cumsum((y * y)[::-1])[::-1]
+    m = k - np.arange(k)
+    ss = np.maximum(s2 - s1 * s1 / m, 0.0)
+    d_max = max(0, min(int(max_frac * k), k - 2))
+    stat = ss[: d_max + 1] / m[: d_max + 1] ** 2
+    return int(np.argmin(stat)) * batch
+
+
+@dataclass(frozen=True)
+class WindowChoice:
+    """The averaging window chosen by :func:`choose_window`.
+
+    Attributes
+    ----------
+    start : int
+        Index of the first sample of the window.
+    transient_strain : float
+        Strain discarded before the window: the minimum transient, or with a truncation the
+        strain of the last discarded sample.
+    pressure, shear_stress : BlockAverage
+        Averages of p and tau over the window.
+    drift_pressure, drift_shear_stress : DriftTest
+        Stationarity tests of p and tau over the window.
+    truncated : bool
+        Whether the automatic transient discarded more than the minimum transient.
+    """
+
+    start: int
+    transient_strain: float
+    pressure: BlockAverage
+    shear_stress: BlockAverage
+    drift_pressure: DriftTest
+    drift_shear_stress: DriftTest
+    truncated: bool
+
+    @property
+    def stationary(self) -> bool | None:
+        """Both p and tau pass :func:`drift_test` (None if the window is too short to test)."""
+        v = (self.drift_pressure.stationary, self.drift_shear_stress.stationary)
+        if None in v:
+            return None
+        return bool(all(v))
+
+    @property
+    def rel_err(self) -> float:
+        """Larger of the relative errors of p and tau."""
+        return max(self.pressure.rel_err, self.shear_stress.rel_err)
+
+
+def choose_window(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.ndarray, *,
+                  transient_strain: float, transient: str = "fixed") -> WindowChoice:
+    """Averaging window of a run: after a minimum transient, and with ``"auto"`` after the
+    MSER truncation point when the window drifts.
+
+    ``"fixed"``: the samples with ``strain >= transient_strain``, tested by :func:`drift_test`.
+    ``"auto"``: the same; if p or tau drifts (``|z| > DRIFT_Z``), the start moves on to the
+    later of the MSER-5 truncation points (:func:`mser_truncation`) of p and tau in that
+    window (at most half of it is discarded) and the shorter window is tested again.  Both
+    engines' run loops (the stop decision) and :func:`result_from_samples` call this, so the
+    window a run stops on is the window it reports.
+
+    Parameters
+    ----------
+    strain : array_like, shape (n,)
+        Strain of each sample.
+    pressure, shear_stress : array_like, shape (n,)
+        p and tau of each sample.
+    transient_strain : float
+        Minimum transient: strain discarded in any case.
+    transient : {"fixed", "auto"}
+        Window rule.
+
+    Returns
+    -------
+    WindowChoice
+    """
+    if transient not in TRANSIENT_MODES:
+        raise ValueError(f"transient must be one of {TRANSIENT_MODES}, got {transient!r}")
+    strain = np.asarray(strain, dtype=float).ravel()
+    p = np.asarray(pressure, dtype=float).ravel()
+    tau = np.asarray(shear_stress, dtype=float).ravel()
+    if not strain.size == p.size == tau.size:
+        raise ValueError(f"strain, pressure and shear_stress must have the same length, got "
+                         f"{strain.size}, {p.size}, {tau.size}")
+    if strain.size == 0:
+        raise ValueError("no samples to average")
+    idx = np.flatnonzero(strain >= transient_strain - 1e-12)
+    start = int(idx[0]) if idx.size else strain.size - 1
+
+    def test(i0: int) -> tuple[BlockAverage, BlockAverage, DriftTest, DriftTest]:
+        bp = block_average(p[i0:])
+        bt = block_average(tau[i0:])
+        return bp, bt, drift_test(p[i0:]), drift_test(tau[i0:])
+
+    bp, bt, dp, dt = test(start)
+    truncated = False
+    if transient == "auto" and (dp.stationary is False or dt.stationary is False):
+        cut = max(mser_truncation(p[start:]), mser_truncation(tau[start:]))
+        if cut > 0:
+            start += cut
+            truncated = True
+            bp, bt, dp, dt = test(start)
+    t_strain = float(strain[start - 1]) if truncated else float(max(transient_strain, 0.0))
+    return WindowChoice(start, t_strain, bp, bt, dp, dt, truncated)
+
+
+def check_due(n_rows: int, n_prev: int | None = None) -> bool:
+    """Whether a run loop checks its stop rule (``target_rel_err``, ``transient="auto"``) now.
+
+    Every 10 samples up to 200, then every 5-10 % of the samples (the interval ``k`` doubles
+    with each doubling of the series), so that the error analysis (10-25 ms per call) costs a
+    bounded fraction of a run, at the price of stopping up to 10 % (typically 4 %) later than
+    needed.  Due when a multiple of ``k`` lies in ``(n_prev, n_rows]``: the built-in engine
+    asks after every sample (``n_prev = n_rows - 1``, the default), the LAMMPS driver after
+    every chunk of samples (``n_prev`` = the count at the previous chunk).  A function of the
+    sample counts alone: a resumed run checks at the same samples as an uninterrupted one.
+    Both engines call it, so they check on the same schedule.
+    """
+    n_prev = n_rows - 1 if n_prev is None else n_prev
+    if n_rows < 10 or n_rows <= n_prev:
+        return False
+    k = 10
+    while n_rows >= 20 * k:
+        k *= 2
+    return n_rows // k > max(n_prev, 0) // k
+
+
+def stop_check(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.ndarray, *,
+               transient_strain: float, target_rel_err: float | None,
+               transient: str = "fixed") -> tuple[bool, str, WindowChoice]:
+    """The stop rule both engines apply once the minimum strain is run.
+
+    Stop when the window of :func:`choose_window` has relative errors of p and tau below
+    ``target_rel_err`` (if given) and, with ``transient="auto"``, passes the stationarity test
+    (:attr:`WindowChoice.stationary` not False).  Returns ``(stop, reason, window)`` with
+    ``reason`` ``"target_rel_err"`` or ``"stationary"`` (empty when not stopping).
+    """
+    w = choose_window(strain, pressure, shear_stress, transient_strain=transient_strain,
+                      transient=transient)
+    err_ok = target_rel_err is None or w.rel_err < target_rel_err
+    stat_ok = transient != "auto" or w.stationary is not False
+    if err_ok and stat_ok:
+        return True, ("target_rel_err" if target_rel_err is not None else "stationary"), w
+    return False, "", w
 
 
 # ---------------------------------------------------------------------------- homogeneity
@@ -492,6 +834,22 @@ class ShearResult:
         times).  False: it comes from the correlation model fitted to the blocking curve --
         right on average (``validation/dem_error_bars.py``) but itself uncertain by about
         ``1/sqrt(n_eff)``; z-scores of such runs have heavier tails than a Gaussian.
+    stationary : bool or None
+        Whether the averaging window passed the stationarity test (:func:`drift_test`,
+        Geweke's first-10 % against last-50 % comparison, ``|z| <= DRIFT_Z`` = 3) for both
+        p and tau; None when the window was too short to test.  False means the averages
+        still drift: a longer transient (``transient="auto"``) or a longer run is needed.
+    drift_pressure, drift_pressure_z : float
+        Relative change of p from the first 10 % to the last 50 % of the window,
+        ``(p_last - p_first) / p``, and its z-score in units of its standard error.
+    drift_shear_stress, drift_shear_stress_z : float
+        The same for tau.
+    transient : str
+        Window rule of the run: ``"fixed"`` (the last ``average_strain``, or with
+        ``target_rel_err`` all after ``strain - average_strain``) or ``"auto"`` (the start
+        moved by the MSER rule when the window drifts; see :func:`choose_window`).
+    transient_strain : float
+        Strain discarded before the averaging window.
     extra : dict
         Engine-specific details (rebuild counts, preparation time, LAMMPS version, ...).
     """
@@ -526,6 +884,13 @@ class ShearResult:
     engine: str
     code_version: str
     converged: bool = True
+    stationary: bool | None = None
+    drift_pressure: float = math.nan
+    drift_pressure_z: float = math.nan
+    drift_shear_stress: float = math.nan
+    drift_shear_stress_z: float = math.nan
+    transient: str = "fixed"
+    transient_strain: float = math.nan
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -582,7 +947,7 @@ class ShearResult:
             f"{s.contact}/{s.cohesion}: p={self.pressure:.4g}±{self.pressure_err:.2g} "
             f"tau={self.shear_stress:.4g}±{self.shear_stress_err:.2g} "
             f"eta={self.stress_ratio:.3f}±{self.stress_ratio_err:.3f} Z={self.coordination:.2f} "
-            f"homogeneous={self.homogeneous} [{self.engine}, {self.steps} steps, "
+            f"homogeneous={self.homogeneous} stationary={self.stationary} [{self.engine}, {self.steps} steps, "
             f"{self.wall_time:.1f} s, {self.particle_steps_per_s:.3g} particle-steps/s]"
         )
 
@@ -612,6 +977,7 @@ def result_from_samples(
     shear_wall_time: float | None = None,
     engine: str = "builtin",
     extra: dict[str, Any] | None = None,
+    transient: str = "fixed",
 ) -> ShearResult:
     """Build a :class:`ShearResult` from sampled time series (shared by both engines).
 
@@ -626,7 +992,8 @@ def result_from_samples(
         ``compute pressure`` returns, so ``tau = -stress_xz``) are required; the
         others may be missing (reported as nan; ``homogeneous`` None without profiles).
     average_strain : float
-        Averages use the samples with ``strain >= strain[-1] - average_strain``.
+        Averages use the samples with ``strain >= strain[-1] - average_strain`` (with
+        ``transient="auto"`` possibly fewer: see :func:`choose_window`).
     steps : int
         Time steps of the shear part.
     wall_time : float
@@ -637,7 +1004,12 @@ def result_from_samples(
         Engine name.
     extra : dict, optional
         Engine details carried into :attr:`ShearResult.extra`.
+    transient : {"fixed", "auto"}
+        Window rule (:func:`choose_window`); the window is tested for stationarity in both
+        cases (:attr:`ShearResult.stationary`).
     """
+    if transient not in TRANSIENT_MODES:
+        raise ValueError(f"transient must be one of {TRANSIENT_MODES}, got {transient!r}")
     strain = np.asarray(samples["strain"], dtype=float)
     stress = np.asarray(samples["stress"], dtype=float)
     if stress.ndim == 2 and stress.shape[1] == 6:
@@ -652,11 +1024,16 @@ def result_from_samples(
         raise ValueError("no samples: the run was shorter than one sampling interval")
     if average_strain <= 0:
         raise ValueError(f"average_strain must be > 0, got {average_strain}")
-    sel = strain >= strain[-1] - average_strain - 1e-12
-    pt = np.trace(stress[sel], axis1=1, axis2=2) / 3.0
-    tau = -stress[sel, 0, 2]  # compression-positive tensor: tau = -sigma_xz > 0 for u_x = gdot z
-    p_avg = block_average(pt)
-    t_avg = block_average(tau)
+    p_all = np.trace(stress, axis1=1, axis2=2) / 3.0
+    tau_all = -stress[:, 0, 2]  # compression-positive tensor: tau = -sigma_xz > 0 for u_x = gdot z
+    win = choose_window(strain, p_all, tau_all, transient_strain=strain[-1] - average_strain,
+                        transient=transient)
+    sel = np.zeros(strain.size, dtype=bool)
+    sel[win.start:] = True
+    pt = p_all[sel]
+    tau = tau_all[sel]
+    p_avg = win.pressure
+    t_avg = win.shear_stress
     eta = ratio_average(tau, pt)
     mean_t = stress[sel].mean(axis=0)
     err_t = np.zeros((3, 3))
@@ -709,5 +1086,12 @@ def result_from_samples(
         engine=engine,
         code_version=code_version(),
         converged=p_avg.converged,
+        stationary=win.stationary,
+        drift_pressure=win.drift_pressure.rel,
+        drift_pressure_z=win.drift_pressure.z,
+        drift_shear_stress=win.drift_shear_stress.rel,
+        drift_shear_stress_z=win.drift_shear_stress.z,
+        transient=transient,
+        transient_strain=win.transient_strain if win.truncated else float(strain[-1] - average_strain),
         extra=dict(extra or {}),
     )

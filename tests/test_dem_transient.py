@@ -1,0 +1,260 @@
+"""Averages after a transient (issue 3): the stationarity test, the MSER truncation, the
+``transient="auto"`` window, and the stop-rule schedule both engines share.
+
+Synthetic series with known answers: stationary AR(1) (the drift test's false-alarm rate and the
+exact variance of its difference of means) and an exponential decay on top of AR(1) noise (it
+must be flagged, and the MSER rule must truncate near the minimum-mean-squared-error point,
+which is computable for the known decay).  Then real DEM runs averaged from the start of shear,
+far from steady state, which must be flagged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from cohesive_rheology.dem import Scene, run
+from cohesive_rheology.dem.result import (
+    DRIFT_Z,
+    _kww_var_of_means,
+    _pair_sums,
+    check_due,
+    choose_window,
+    drift_test,
+    mser_truncation,
+    stop_check,
+)
+
+
+def ar1(n: int, tau_int: float, rng: np.random.Generator) -> np.ndarray:
+    """Stationary AR(1) series of unit variance with integrated time ``tau_int`` samples
+    (``a = (tau - 1)/(tau + 1)``), started from its stationary distribution (burn-in)."""
+    a = (tau_int - 1.0) / (tau_int + 1.0)
+    e = rng.standard_normal(n + 2000) * math.sqrt(1.0 - a * a)
+    return lfilter([1.0], [1.0, -a], e)[2000:]
+
+
+# ----------------------------------------------------------------------------- the statistic
+def test_pair_sums_give_the_exact_covariance_of_two_segment_means():
+    # Cov(sum_A, sum_B) = [S(n) - S(b) - S(n - a) + S(b - a)] / 2 for A = [0, a), B = [b, n),
+    # against the brute-force double sum of rho(j - i) (exact identity, any correlation)
+    corr = (7.3, 1.4, 0.6)
+    n, a, b = 120, 13, 61
+    t = np.arange(n, dtype=float)
+    rho = np.exp(-((t / corr[0]) ** corr[1])) * np.cos(corr[2] * t / corr[0])
+    brute = sum(rho[j - i] for i in range(a) for j in range(b, n))
+    s = _pair_sums(corr, np.array([n, b, n - a, b - a]), n)
+    assert 0.5 * (s[0] - s[1] - s[2] + s[3]) == pytest.approx(brute, rel=1e-10)
+    # S(m) = m^2 Var(mean of m) / sigma^2
+    m = 37
+    assert _pair_sums(corr, np.array([m]), n)[0] == pytest.approx(
+        sum(rho[abs(i - j)] for i in range(m) for j in range(m)), rel=1e-10)
+    assert _pair_sums(corr, np.array([m]), n)[0] == pytest.approx(
+        m**2 * _kww_var_of_means(*corr[:2], np.array([m]), n, corr[2])[0], rel=1e-12)
+
+
+@pytest.mark.parametrize("n, tau, max_rate", [(300, 20.0, 0.065), (1000, 10.0, 0.02)])
+def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
+    # 15 and 100 correlation times.  Nominal rate at |z| > 3: 0.27 % for a Gaussian z; the
+    # error the drift is measured against is itself estimated (and detrended), so short windows
+    # have heavier tails: measured 4.4 % (15 times) and 0.4 % (100) on these 250 seeds,
+    # validation/dem_transient.py gives the rates over 2000 seeds.  The scatter of delta must
+    # match the reported delta_err (the covariance of the parts is in it): a naive error (no
+    # correlation) would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
+    rng = np.random.default_rng(11)
+    tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(250)]
+    z = np.array([t.z for t in tests])
+    rate = float(np.mean(np.abs(z) > DRIFT_Z))
+    assert rate <= max_rate, rate
+    assert all((abs(t.z) <= DRIFT_Z) == t.stationary for t in tests)
+    robust_sd = float(np.median(np.abs(z)) / 0.6745)  # measured 1.27 and 1.12
+    assert 0.9 < robust_sd < 1.4, robust_sd
+    delta = np.array([t.delta for t in tests])
+    err = np.array([t.delta_err for t in tests])
+    assert 0.9 < delta.std() / np.sqrt(np.mean(err**2)) < 1.3  # measured 1.15 and 1.03
+
+
+def test_exponential_decay_is_flagged_and_truncated_near_the_mse_optimum():
+    # x = 1 + A exp(-t/T) + sigma AR(1): every seed must be flagged, and the MSER-5 cut must lie
+    # near d_opt, the truncation minimising bias^2 + variance of the remaining mean (known here)
+    n, tau, sig, amp, t_dec = 1000, 10.0, 0.05, 0.3, 50.0
+    d = np.arange(n // 2)
+    m = n - d
+    bias = amp * t_dec * np.exp(-d / t_dec) * (1.0 - np.exp(-m / t_dec)) / m
+    d_opt = int(d[np.argmin(bias**2 + sig**2 * tau / m)])  # 146 samples
+    rng = np.random.default_rng(5)
+    strain = np.arange(n) * 0.01
+    cuts, z_after, dev = [], [], []
+    for _ in range(40):
+        x = 1.0 + amp * np.exp(-np.arange(n) / t_dec) + sig * ar1(n, tau, rng)
+        fixed = choose_window(strain, x, x, transient_strain=0.0, transient="fixed")
+        assert fixed.drift_pressure.stationary is False and fixed.drift_pressure.z < -DRIFT_Z
+        assert fixed.start == 0 and not fixed.truncated
+        auto = choose_window(strain, x, x, transient_strain=0.0, transient="auto")
+        assert auto.truncated and auto.start == mser_truncation(x)
+        assert auto.transient_strain == pytest.approx(strain[auto.start - 1])
+        cuts.append(auto.start)
+        z_after.append(auto.drift_pressure.z)
+        dev.append((auto.pressure.mean - 1.0) / auto.pressure.sem)
+    cuts = np.array(cuts)
+    # MSER stops where the remaining bias is about one noise sd per batch: mostly 0.3-1.5 d_opt
+    # (median 0.6 d_opt), never beyond 0.2-2.5 d_opt
+    assert np.mean((cuts >= 0.3 * d_opt) & (cuts <= 1.5 * d_opt)) >= 0.9, (d_opt, cuts)
+    assert np.all((cuts >= 0.2 * d_opt) & (cuts <= 2.5 * d_opt)), (d_opt, cuts)
+    # MSER leaves a residual bias of ~0.5 error (it truncates before d_opt), which the drift
+    # test still sees in ~10 % of the seeds (then a run with transient="auto" goes on)
+    assert np.mean(np.abs(z_after) <= DRIFT_Z) >= 0.8
+    # the fixed window is biased by ~20 of its errors; after the cut the bias is below 1.5
+    assert abs(np.mean(dev)) < 1.5 and np.mean(np.abs(np.array(dev)) < 3.0) >= 0.85
+
+
+def test_mser_truncation_finds_a_step_and_validates_inputs():
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(600) * 0.1
+    x[:150] += 1.0  # a 10-sigma offset over the first 150 samples
+    assert mser_truncation(x) == 150
+    assert mser_truncation(x[:12]) == 0  # fewer than 4 batches
+    assert mser_truncation(x, batch=1) == 150
+    with pytest.raises(ValueError, match="batch"):
+        mser_truncation(x, batch=0)
+    with pytest.raises(ValueError, match="max_frac"):
+        mser_truncation(x, max_frac=1.0)
+    with pytest.raises(ValueError, match="first and last"):
+        drift_test(x, first=0.6, last=0.6)
+    with pytest.raises(ValueError, match="transient must be one of"):
+        choose_window(np.arange(600.0), x, x, transient_strain=0.0, transient="magic")
+
+
+def test_stationary_series_keeps_the_fixed_window_under_auto():
+    rng = np.random.default_rng(8)
+    x = 2.0 + 0.1 * ar1(800, 12.0, rng)
+    s = np.linspace(0.0, 8.0, 800)
+    fixed = choose_window(s, x, x, transient_strain=2.0)
+    auto = choose_window(s, x, x, transient_strain=2.0, transient="auto")
+    assert fixed.stationary and auto.stationary and not auto.truncated
+    assert auto.start == fixed.start == int(np.argmax(s >= 2.0))
+    assert auto.pressure.mean == fixed.pressure.mean
+    assert auto.transient_strain == 2.0
+    # too short to test: None, not a verdict
+    short = choose_window(s[:10], x[:10], x[:10], transient_strain=0.0)
+    assert short.stationary is None
+
+
+def test_stop_rule_needs_a_stationary_window_in_auto_mode():
+    rng = np.random.default_rng(9)
+    n = 1000
+    s = np.arange(n) * 0.01
+    x = 1.0 + 0.3 * np.exp(-np.arange(n) / 300.0) + 0.02 * ar1(n, 10.0, rng)  # drifts throughout
+    stop, why, w = stop_check(s, x, x, transient_strain=0.0, target_rel_err=0.5)
+    assert stop and why == "target_rel_err"  # fixed: the error target alone
+    stop, why, w = stop_check(s, x, x, transient_strain=0.0, target_rel_err=0.5, transient="auto")
+    assert not stop and w.stationary is False
+    y = 1.0 + 0.02 * ar1(n, 10.0, rng)
+    stop, why, _ = stop_check(s, y, y, transient_strain=0.0, target_rel_err=None, transient="auto")
+    assert stop and why == "stationary"
+
+
+# ----------------------------------------------------------------------------- schedule
+def test_check_schedule_per_sample_and_per_chunk():
+    # per sample (built-in engine): every 10 samples up to 200, then every 5-10 %
+    due = [n for n in range(1, 20001) if check_due(n)]
+    assert due[:3] == [10, 20, 30] and len(due) < 120
+    # per chunk of c samples (LAMMPS driver): due when a multiple of the interval was passed,
+    # i.e. the same schedule to within one chunk: every per-sample check is followed by a chunk
+    # check within c samples, and every chunk check has a per-sample check in its chunk
+    for c in (7, 20, 64):
+        ns = list(range(1, 20001, c))
+        chunk_due = [b for a, b in zip(ns[:-1], ns[1:]) if check_due(b, a)]
+        assert len(chunk_due) <= len(due)
+        for b in chunk_due:
+            assert any(b - c < n <= b for n in due)
+        for n in due:
+            if ns[0] < n <= ns[-1]:
+                assert any(n <= b < n + c for b in chunk_due), (c, n)
+    assert not check_due(100, 100) and not check_due(5, 0)
+
+
+# ----------------------------------------------------------------------------- real DEM
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_dem_run_averaged_from_the_start_is_flagged(seed):
+    # Inertial state (phi 0.55, gamma_hat 1e-2), N = 400, averaged over the whole 0.5 strain from
+    # the start of shear (linear profile at rest): tau falls by 35-105 % over the window (the
+    # relaxation of the initial affine state); the window must not be called stationary
+    sc = Scene(phi=0.55, gamma_hat=1e-2, n_particles=400, seed=seed)
+    r = run(sc, strain=0.5, average_strain=0.5, progress=False)
+    assert r.stationary is False
+    assert max(abs(r.drift_pressure_z), abs(r.drift_shear_stress_z)) > DRIFT_Z
+    assert r.drift_shear_stress < 0  # it relaxes downwards
+    row = r.to_row()
+    for k in ("stationary", "drift_pressure", "drift_pressure_z", "drift_shear_stress",
+              "drift_shear_stress_z", "transient", "transient_strain"):
+        assert k in row
+    from cohesive_rheology.sweep import classify
+
+    status, why = classify(row)
+    assert status == "nonstationary" and "drift" in why
+
+
+def test_dem_auto_transient_discards_the_start_and_reports_it():
+    sc = Scene(phi=0.55, gamma_hat=1e-2, n_particles=400, seed=2)
+    r = run(sc, strain=0.5, average_strain=0.5, progress=False, transient="auto",
+            max_strain=1.5)
+    assert r.transient == "auto"
+    assert r.transient_strain > 0.0  # more than the (zero) minimum transient was discarded
+    assert r.average_strain < r.strain - r.transient_strain + 1e-9
+    assert r.extra["stop_reason"] in ("stationary", "max_strain")
+    if r.extra["stop_reason"] == "stationary":
+        assert r.stationary is not False
+    else:
+        assert r.strain == pytest.approx(1.5, abs=0.02)
+    with pytest.raises(ValueError, match="transient"):
+        run(sc, strain=0.5, average_strain=0.5, progress=False, transient="sometimes")
+
+
+def test_dem_fixed_transient_is_unchanged_by_the_test():
+    # the drift test only reports: the fixed window's averages are those of the last
+    # average_strain, as before
+    sc = Scene(phi=0.55, gamma_hat=1e-2, n_particles=100, seed=2)
+    r = run(sc, strain=0.6, average_strain=0.3, progress=False)
+    assert r.transient == "fixed" and r.transient_strain == pytest.approx(0.3)
+    assert r.extra["stop_reason"] == "strain"
+    assert r.stationary in (True, False, None)
+
+
+# ----------------------------------------------------------------------------- LAMMPS driver
+def _lammps_ok() -> bool:
+    try:
+        from cohesive_rheology.dem import _lammps_lib as lib
+
+        lib.load_lammps()
+        return True
+    except Exception:  # pragma: no cover - depends on the environment
+        return False
+
+
+@pytest.mark.skipif(not _lammps_ok(), reason='needs pip install "cohesive-rheology[lammps]"')
+def test_lammps_driver_checks_the_stop_rule_on_the_shared_schedule(tmp_path):
+    # an unreachable target: the run goes to max_strain, checking after the first chunk past
+    # `strain` and then only when check_due says so (not after every chunk, as before)
+    sc = Scene(phi=0.60, gamma_hat=2e-2, n_particles=200, seed=2)
+    res = run(sc, strain=0.3, average_strain=0.2, engine="lammps", target_rel_err=1e-9,
+              max_strain=1.5, chunk_strain=0.01, workdir=tmp_path, progress=False)
+    assert res.extra["stopped_by"] == "max_strain"
+    ns = res.extra["sample_every"]
+    chunk_steps = np.loadtxt(tmp_path / "fabric.0.dat", ndmin=2)[:, 0].astype(int)
+    min_steps = math.ceil(0.3 * sc.steps_per_strain)
+    transient_steps = int(0.1 * sc.steps_per_strain)
+    expected, prev = 0, None
+    past = [st for st in chunk_steps if st >= min_steps]
+    for st in past:
+        n_rows = st // ns + 1
+        due = prev is None or check_due(n_rows, prev)
+        prev = n_rows
+        if due and (st - transient_steps) // ns + 1 >= 16:
+            expected += 1
+    assert res.extra["stop_checks"] == expected
+    assert 3 <= expected < len(past) / 2, (expected, len(past))
+    assert res.transient == "fixed" and res.stationary in (True, False, None)
