@@ -96,6 +96,12 @@ at N = 500 in the quasistatic regime).  Before the steps, :func:`calibrate` ther
   :func:`cohesive_rheology.closures.regime`); ``seed_error=None`` switches it off, a mapping
   ``{regime: (s_p, s_eta)}`` or another CSV replaces the table.
 
+Runs whose errors come from the estimator before commit b433889 (every ``data/dem`` sweep
+but ``replicas-mu0.1``; their errors of campaign-length runs fall 1.3-1.6x short) are marked
+by a dataset column ``error_estimator = "v0"`` (``validation/calibrate_campaign.py`` sets it
+from each row's code version); for them the table's ``v0`` rows give what such an error misses
+in all, measured on the same replicas with the old estimator re-applied.
+
 The run's own errors stay in ``pressure_err_run`` and ``stress_ratio_err_run``; the columns
 ``n_replicas``, ``seeds``, ``pooled_index``, ``seed_regime``, ``seed_rel_p`` and
 ``seed_rel_eta`` say what was done to each point.
@@ -139,6 +145,7 @@ __all__ = [
     "load_dataset",
     "good_points",
     "SEED_SCATTER_FILE",
+    "ERROR_ESTIMATORS",
     "load_seed_scatter",
     "seed_scatter",
     "pool_seed_replicas",
@@ -410,11 +417,21 @@ def load_seed_scatter(path: str | Path | None = None):
     return t
 
 
-def _table_rel_sd(t) -> dict[tuple[str, str, str, str], float]:
-    """(contact, cohesion, regime, quantity) -> sqrt(max(mean rel_var, 0)): the seed-to-seed
-    variances of the states measured for one key are averaged (unbiased), then the root."""
+#: Error estimators a table row may refer to (column ``errors``): ``current`` -- the blocking
+#: estimator since commit b433889 (model fit of the blocking curve for short series);
+#: ``v0`` -- the one before it, whose errors of campaign-length runs fall short by 1.3-1.6x
+#: (``docs/dem.md``).  A dataset column ``error_estimator`` says which made each row's errors.
+ERROR_ESTIMATORS = ("current", "v0")
+
+
+def _table_rel_sd(t) -> dict[tuple[str, str, str, str, str], float]:
+    """(errors, contact, cohesion, regime, quantity) -> sqrt(max(mean rel_var, 0)): the
+    seed-to-seed variances of the states measured for one key are averaged (unbiased), then
+    the root."""
+    if "errors" not in t:
+        t = t.assign(errors="current")
     g = t.assign(rel_var=t["rel_var"].astype(float)).groupby(
-        ["contact", "cohesion", "regime", "quantity"])["rel_var"].mean()
+        ["errors", "contact", "cohesion", "regime", "quantity"])["rel_var"].mean()
     return {tuple(str(x) for x in k): math.sqrt(max(float(v), 0.0)) for k, v in g.items()}
 
 
@@ -446,8 +463,11 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
     -------
     regime, s_p, s_eta : ndarray
         The regime of each row and the relative seed-to-seed sd of p and of eta.  Table lookup:
-        (contact, cohesion, regime), cohesion "none" outside the cohesive regime; missing
-        entries fall back to the Hookean ones of the same cohesion, then to Hookean + vdW.
+        (errors, contact, cohesion, regime), cohesion "none" outside the cohesive regime, errors
+        the row's ``error_estimator`` ("current" if the column is absent; see
+        :data:`ERROR_ESTIMATORS`: for "v0" rows the table holds what such errors miss in all,
+        the estimator's deficit and the seed part); missing entries fall back to the Hookean
+        ones of the same cohesion, then to Hookean + vdW.
 
     Raises
     ------
@@ -472,6 +492,12 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
             out_p[i], out_e[i] = sp, se
         return reg, out_p, out_e
     table = _table_rel_sd(load_seed_scatter(None if seed_error == "measured" else seed_error))
+    est = (df["error_estimator"].astype(str).to_numpy() if "error_estimator" in df
+           else np.full(n, "current"))
+    bad = sorted(set(est) - set(ERROR_ESTIMATORS))
+    if bad:
+        raise ValueError(f"error_estimator column has unknown values {bad}; valid: "
+                         f"{ERROR_ESTIMATORS}")
     contact = df["contact"].astype(str).to_numpy() if "contact" in df else np.full(n, "hookean")
     cohesion = (df["cohesion"].astype(str).to_numpy() if "cohesion" in df
                 else np.full(n, "none"))
@@ -485,12 +511,12 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
         for q in ("pressure", "stress_ratio"):
             v = None
             for c, h in ((contact[i], coh), ("hookean", coh), ("hookean", "vdw")):
-                v = table.get((c, h, r, q))
+                v = table.get((est[i], c, h, r, q))
                 if v is not None:
                     break
             if v is None:
                 raise ValueError(f"seed-to-seed table has no entry for regime {r!r}, "
-                                 f"quantity {q!r} ({contact[i]}, {coh})")
+                                 f"quantity {q!r} ({contact[i]}, {coh}, errors {est[i]})")
             vals.append(v)
         out_p[i], out_e[i] = vals
     return reg, out_p, out_e

@@ -125,12 +125,24 @@ def test_measured_table_is_read_and_looked_up_by_regime():
     t = cal.load_seed_scatter()
     assert {"quasistatic", "inertial", "intermediate", "cohesive"} <= set(t["regime"])
     assert {"measured"} <= set(t["status"])
-    qs = t[(t.contact == "hookean") & (t.cohesion == "none") & (t.regime == "quasistatic")
-           & (t.quantity == "pressure")]
-    want = math.sqrt(max(qs["rel_var"].astype(float).mean(), 0.0))
-    reg, sp, _ = cal.seed_scatter(frame([row(phi=0.64)]), BASE)
-    assert reg[0] == "quasistatic" and sp[0] == pytest.approx(want)
-    assert 0.003 < want < 0.03      # ~1 % at N = 500 (docs/dem.md)
+    assert set(t["errors"]) == set(cal.ERROR_ESTIMATORS)
+
+    def want(errors):
+        qs = t[(t.contact == "hookean") & (t.cohesion == "none") & (t.regime == "quasistatic")
+               & (t.quantity == "pressure") & (t.errors == errors)]
+        return math.sqrt(max(qs["rel_var"].astype(float).mean(), 0.0))
+
+    d = frame([row(phi=0.64), row(phi=0.64, seed=2)])
+    d["error_estimator"] = ["current", "v0"]
+    reg, sp, _ = cal.seed_scatter(d, BASE)
+    assert list(reg) == ["quasistatic"] * 2
+    assert sp[0] == pytest.approx(want("current")) and sp[1] == pytest.approx(want("v0"))
+    assert 0.003 < want("current") < 0.03      # ~1 % at N = 500 (docs/dem.md)
+    # the old estimator's errors miss more than the seed part (1.3-1.6x short, docs/dem.md)
+    assert want("v0") > want("current")
+    d["error_estimator"] = ["current", "v1"]
+    with pytest.raises(ValueError, match="unknown values"):
+        cal.seed_scatter(d, BASE)
     # Hertz and Rognon points find their own rows or fall back to the Hookean ones
     reg, sp, se = cal.seed_scatter(frame([row(phi=0.59, bond=1e-3)]), BASE)
     assert reg[0] == "cohesive" and np.isfinite(sp[0]) and np.isfinite(se[0])

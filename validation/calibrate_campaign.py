@@ -23,9 +23,12 @@ Outputs:
 from __future__ import annotations
 
 import argparse
+import functools
 import glob
 import json
 import math
+import re
+import subprocess
 import sys
 from pathlib import Path
 
@@ -80,12 +83,35 @@ def paper_campaign_particle_steps(strain: float = 10.0, n: int = 2000) -> tuple[
     return runs * per_point, desc
 
 
+#: the commit that replaced the blocking estimator (model fit of the blocking curve for short
+#: series): rows run by code before it carry the old errors, 1.3-1.6x short (docs/dem.md)
+ESTIMATOR_FIX = "b433889"
+
+
+@functools.cache
+def error_estimator_of(code_version: str) -> str:
+    """"current" if the row's code (``0.1.0+git.<hash>[-dirty]``) contains ESTIMATOR_FIX,
+    else "v0" (a dirty tree counts as its commit)."""
+    m = re.search(r"git\.([0-9a-f]{7,40})", str(code_version))
+    if not m:
+        print(f"warning: code_version {code_version!r} names no commit; taken as current")
+        return "current"
+    r = subprocess.run(["git", "merge-base", "--is-ancestor", ESTIMATOR_FIX, m.group(1)],
+                       cwd=ROOT, capture_output=True, check=False)
+    if r.returncode not in (0, 1):
+        raise SystemExit(f"git cannot compare {m.group(1)} with {ESTIMATOR_FIX}: "
+                         f"{r.stderr.decode().strip()}")
+    return "current" if r.returncode == 0 else "v0"
+
+
 def dataset():
     files = sorted(f for f in glob.glob(str(ROOT / "data" / "dem" / "*.csv")) if "dryrun" not in f)
     if not files:
         raise SystemExit("no data/dem/*.csv yet: run the sweeps first (cohesive-rheology sweep "
                          "data/dem/<name>.toml)")
-    return files, cal.load_dataset(files)
+    df = cal.load_dataset(files)
+    df["error_estimator"] = [error_estimator_of(v) for v in df["code_version"]]
+    return files, df
 
 
 def cost_table(df: pd.DataFrame) -> tuple[str, dict]:
@@ -337,13 +363,14 @@ def before_path(n: int) -> Path:
 
 def seed_table_md() -> str:
     t = cal.load_seed_scatter()
-    lines = ["| contact | cohesion | regime | quantity | state (phi, gamma_hat, Bo*) | replicas | "
-             "scatter / own error | seed-to-seed sd (%) | status |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| errors | contact | cohesion | regime | quantity | state (phi, gamma_hat, Bo*) | "
+             "replicas | scatter / own error | missing sd (%) | status |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for _, r in t.iterrows():
         if r["quantity"] == "shear_stress":
             continue
-        lines.append(f"| {r['contact']} | {r['cohesion']} | {r['regime']} | {r['quantity']} | "
+        lines.append(f"| {r['errors']} | {r['contact']} | {r['cohesion']} | {r['regime']} | "
+                     f"{r['quantity']} | "
                      f"{r['state']} ({r['phi']:g}, {r['gamma_hat']:g}, {r['bond']:g}) | "
                      f"{int(r['n_replicas'])} | {r['ratio']:.2f} ± {r['ratio_err']:.2f} | "
                      f"{100 * r['rel_sd']:.2f} ± {100 * r['rel_sd_err']:.2f} | {r['status']} |")
@@ -353,9 +380,9 @@ def seed_table_md() -> str:
 def honest_comparison(now: dict, seed: dict, before: dict, sizes: list[int]) -> str:
     """Constants, errors and reduced chi-square: before (own errors, no replica sweep), with
     the seed-to-seed error, and now (also the replicas pooled)."""
-    lines = ["| N | step (points before / now) | constant | before | + seed-to-seed error | "
+    lines = ["| N | step (points before / now) | constant | before | + missing part | "
              "now (+ pooled replicas) | shift now - before / error now | error now / before | "
-             "reduced chi-square before / seed / now |", "|---|---|---|---|---|---|---|---|---|"]
+             "reduced chi-square before / + missing / now |", "|---|---|---|---|---|---|---|---|---|"]
     big = []
 
     def ve(st, k):
@@ -584,23 +611,31 @@ def main() -> int:
           "1/sqrt((e/p)^2 + s_p^2 + rel_floor^2).  The values, measured with seed replicas "
           "(`validation/dem_replica_pooling.py`, N = 500; the intermediate regime is not "
           "measured and takes the quasistatic value; Hertz and Rognon points fall back to the "
-          "Hookean values of a regime they lack):", "",
+          "Hookean values of a regime they lack), come in two kinds (column `errors`): "
+          "`current`, the seed-to-seed part that the errors of the estimator since commit "
+          f"{ESTIMATOR_FIX} miss; `v0`, what the errors of the estimator before it miss at the "
+          "campaign's run length (its deficit on short series and the seed part together; the "
+          "same replicas, the old estimator re-applied to their series).  Every sweep here but "
+          "`replicas-mu0.1` ran before that commit, so this script marks each row's "
+          "`error_estimator` from its code version (git ancestry of the commit) and those rows "
+          "take the `v0` values:", "",
           seed_table_md(), "",
           "Pooled points: " + "; ".join(
               f"N = {n}: " + (", ".join(
                   f"{g['n_replicas']} replicas (seeds {g['seeds'].split(',')[0]}, "
                   f"{g['seeds'].split(',')[1]}, ...)" for g in free[n].options['pooled'])
                   if free[n].options.get('pooled') else "none")
-              for n in sizes) + ".  The seed-to-seed values used (s_p, s_eta) "
+              for n in sizes) + ".  The missing parts used (s_p, s_eta) "
           "by regime: " + "; ".join(
               f"N = {n}: " + ", ".join(f"{k} {100 * v[0]:.2g} %, {100 * v[1]:.2g} %" for k, v in
                                        free[n].options.get('seed_rel_by_regime', {}).items())
               for n in sizes) + ".", "",
           "What the honest errors change.  *Before*: the calibration as it was (the runs' own "
           "errors, `pool_seeds=False, seed_error=None`, without the `replicas-mu0.1` sweep; "
-          "saved as `data/fits/hookean-vdw-mu0.1-N<N>-own-errors.json`); *+ seed-to-seed "
-          "error*: the same data with the measured seed part added to every run; *now*: also "
-          "the replica sweep, pooled with the seed-1 runs of the same scenes (the fits in "
+          "saved as `data/fits/hookean-vdw-mu0.1-N<N>-own-errors.json`); *+ missing part*: "
+          "the same data with what each run's error misses added (for these `v0` rows the "
+          "estimator's deficit and the seed part together); *now*: also the replica sweep, "
+          "pooled with the seed-1 runs of the same scenes (the fits in "
           "`data/fits/hookean-vdw-mu0.1-N<N>.json`).  Shift in units of the standard error "
           "now:", "",
           honest_comparison(free, seed_only, before, sizes), "",

@@ -51,7 +51,7 @@ import numpy as np
 from scipy import stats
 
 from cohesive_rheology.dem import Scene
-from cohesive_rheology.dem.replicas import pool_replicas
+from cohesive_rheology.dem.replicas import pool_replicas, pool_values
 from cohesive_rheology.dem.result import code_version, result_from_samples
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -415,7 +415,69 @@ def _rel_sd_err(a: dict) -> float:
     return math.sqrt(a["excess_var_err"]) / abs(a["mean"])
 
 
-def write_seed_table(states: dict[str, dict], code_ver: str) -> list[dict]:
+def _v0_errors(strain: np.ndarray, six: np.ndarray, window: float) -> dict[str, tuple]:
+    """(mean, error) of p, tau and eta of the last ``window`` strain with the estimator the
+    campaign's runs used (before commit b433889: ``dem_error_bars.block_average_v0``)."""
+    sys.path.insert(0, str(ROOT / "validation"))
+    from dem_error_bars import block_average_v0
+
+    sel = strain >= strain[-1] - window - 1e-12
+    p = six[sel, :3].mean(axis=1)
+    tau = -six[sel, 4]
+    r = tau.mean() / p.mean()
+    lin = (tau - r * p) / p.mean()
+    return {"pressure": (p.mean(), block_average_v0(p)),
+            "shear_stress": (tau.mean(), block_average_v0(tau)),
+            "stress_ratio": (r, block_average_v0(lin))}
+
+
+def v0_states(cache: dict[str, dict]) -> dict[str, dict]:
+    """The seed-to-seed statistics against the errors of the pre-b433889 estimator ("v0") at
+    the campaign's run length: the short replicas of dem_error_bars.py (strain 4, averages over
+    2; seeds 1-24 and 101-124) and the new states' replicas, their errors re-estimated from the
+    cached series.  What a run of the existing data/dem/*.csv (all run before b433889) misses:
+    the estimator's deficit at short windows and the seed-to-seed part together."""
+    out: dict[str, dict] = {}
+    groups: dict[str, list[tuple[dict, float]]] = {}
+    with np.load(SERIES, allow_pickle=False) as z:
+        index = json.loads(str(z["index"]))
+        for key, rec in index.items():
+            runset = rec.get("runset", "short")
+            if runset != "short":
+                continue
+            tag = key.replace("/", "__")
+            groups.setdefault(rec["state"], []).append(
+                (_v0_errors(np.asarray(z[tag + "__strain"], dtype=float),
+                            np.asarray(z[tag + "__stress"], dtype=float).reshape(-1, 6)
+                            if np.asarray(z[tag + "__stress"]).ndim == 2 else
+                            _six(np.asarray(z[tag + "__stress"], dtype=float)),
+                            float(rec.get("average_strain", 2.0))), rec.get("strain_target", 4.0)))
+    for state, recs in cache_groups(cache).items():
+        groups[state] = [(_v0_errors(r["strain"], r["stress"], r["average_strain_run"]), None)
+                         for r in recs]
+    for state, items in groups.items():
+        res: dict = {"n": len(items), "all_replicas": {}}
+        for q in TABLE_QUANTITIES:
+            vals = [it[0][q][0] for it in items]
+            errs = [it[0][q][1] for it in items]
+            res["all_replicas"][q] = pool_values(q, vals, errs).to_dict()
+        out[state] = res
+    return out
+
+
+def cache_groups(cache: dict[str, dict]) -> dict[str, list[dict]]:
+    """Homogeneous, current new-state replicas by state."""
+    out: dict[str, list[dict]] = {}
+    for r in cache.values():
+        st = r["state"]
+        if ("row" in r and r["scene"] == NEW_STATES[st].replace(seed=r["seed"]).to_dict()
+                and r.get("homogeneous") is not False and r.get("status") == "ok"):
+            out.setdefault(st, []).append(r)
+    return out
+
+
+def write_seed_table(states: dict[str, dict], code_ver: str,
+                     v0: dict[str, dict] | None = None) -> list[dict]:
     """cohesive_rheology/data/seed_scatter.csv: one row per measured state and quantity, plus
     the intermediate regime (not measured: taken equal to the quasistatic one, stated)."""
     import csv
@@ -446,6 +508,31 @@ def write_seed_table(states: dict[str, dict], code_ver: str) -> list[dict]:
                 "gamma_hat": sc["gamma_hat"], "bond": sc["bond"], "mu": sc["mu"],
                 "n_particles": sc["n_particles"], "run_length": length,
                 "status": "measured", "source": src, "code_version": code_ver,
+            })
+    for r in rows:
+        r["errors"] = "current"
+    for state, res in (v0 or {}).items():
+        contact, cohesion, regime = STATE_REGIME[state]
+        sc = (states[state]["scene"] if state in states and states[state] is not None
+              else NEW_STATES[state].to_dict())
+        for q in TABLE_QUANTITIES:
+            a = res["all_replicas"][q]
+            rows.append({
+                "contact": contact, "cohesion": cohesion, "regime": regime, "quantity": q,
+                "rel_var": f"{a['excess_var_raw'] / a['mean'] ** 2:.4g}",
+                "rel_var_err": f"{a['excess_var_err'] / a['mean'] ** 2:.3g}",
+                "rel_sd": f"{a['excess_rel']:.4g}", "rel_sd_err": f"{_rel_sd_err(a):.3g}",
+                "ratio": f"{a['ratio']:.3f}", "ratio_err": f"{a['ratio_err']:.3f}",
+                "n_replicas": a["n_replicas"], "state": state, "phi": sc["phi"],
+                "gamma_hat": sc["gamma_hat"], "bond": sc["bond"], "mu": sc["mu"],
+                "n_particles": sc["n_particles"],
+                "run_length": ("strain 4, averages over the last 2 (dem_error_bars short runs)"
+                               if state in ("quasistatic", "inertial") else
+                               "campaign length (as the current rows)"),
+                "status": "measured", "errors": "v0",
+                "source": ("errors re-estimated from the cached series with the estimator "
+                           "before b433889 (validation/dem_error_bars.py block_average_v0)"),
+                "code_version": code_ver,
             })
     for r in [r for r in rows if r["state"] == "quasistatic"]:
         rows.append({**r, "regime": "intermediate",
@@ -504,7 +591,8 @@ def main(argv: list[str] | None = None) -> int:
     cache = load_state_cache()
     new_states = {s: analyse_new_state(s, cache) for s in NEW_STATES}
     new_states = {k: v for k, v in new_states.items() if v is not None}
-    table = write_seed_table({**states, **new_states}, code_version())
+    v0 = v0_states(cache)
+    table = write_seed_table({**states, **new_states}, code_version(), v0)
     n_csv = write_sweep_csv(cache)
     wall = time.perf_counter() - t0
     sha = hashlib.sha256(SERIES.read_bytes()).hexdigest()
@@ -537,6 +625,9 @@ def main(argv: list[str] | None = None) -> int:
             "states": new_states,
         },
         "seed_table": {"file": str(SEED_TABLE.relative_to(ROOT)), "rows": len(table)},
+        "v0_states": {"description": ("scatter against the errors of the estimator before "
+                                      "b433889 (block_average_v0) at the campaign's run length"),
+                      "states": v0},
         "sweep_csv": {"file": str(SWEEP_CSV.relative_to(ROOT)), "rows": n_csv},
         "wall_time_s": wall,
         "machine": platform.platform(),
@@ -578,6 +669,12 @@ def main(argv: list[str] | None = None) -> int:
                   f"{a['ratio_err']:.2f} P(honest) {a['p_single_honest']:6.3f} seed part "
                   f"{100 * a['excess_rel']:5.2f}±{100 * _rel_sd_err(a):.2f} % (one run's own "
                   f"{100 * a['within_err'] / abs(a['mean']):.2f} %)")
+    print("== against the pre-b433889 estimator (v0) at campaign length: scatter / v0 error, "
+          "missing relative sd")
+    for state, res in v0.items():
+        print(f"  {state:22s} M={res['n']:3d} " + "  ".join(
+            f"{q[:5]} {a['ratio']:.2f}±{a['ratio_err']:.2f} {100 * a['excess_rel']:.2f}±"
+            f"{100 * _rel_sd_err(a):.2f} %" for q, a in res["all_replicas"].items()))
     print(f"wrote {OUT}, {SEED_TABLE} ({wall:.1f} s)")
     return 0
 
