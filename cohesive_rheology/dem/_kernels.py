@@ -377,35 +377,221 @@ def compute_forces(
         torque[i, 0] = 0.0
         torque[i, 1] = 0.0
         torque[i, 2] = 0.0
+    fb, ib = pair_scratch()
+    pi = np.empty(nl_start[pos.shape[0]], np.int64)
+    pair_rows(nl_start, pos.shape[0], pi)
     return _pair_forces(pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt,
-                        update_hist, force, torque, acc, do_acc)
+                        update_hist, force, torque, acc, do_acc, fb, ib, pi)
+
+
+# ---------------------------------------------------------------------------- pair forces
+# The pair loop works in stages so that the arithmetic of the contact law and of the vdW
+# force runs on SIMD registers.  The list is taken in chunks of BLOCK pairs (in list order,
+# one flat loop over the pairs with the row of each pair from ``pair_rows``: no inner loop
+# whose exit mispredicts at every row); a branch-free scan of a chunk computes the minimum
+# image and r^2 and compacts the touching pairs into a contact block and the other pairs
+# inside the vdW range into a vdW block (every pair is written to the next free slot, the
+# slot count advances only for the pairs that belong there); the contact block's velocities,
+# spins and springs are gathered; each block is evaluated by a loop without gathers or
+# scatters, which LLVM vectorises (the fields of a block lie at compile-time constant
+# distances in one scratch array, so no run-time alias checks are needed); the forces,
+# torques, springs and virial are then scattered back.  On the reference scene the force
+# loop is 1.3-1.4x faster than one scalar loop doing all of this pair by pair
+# (docs/dem.md, Speed).
+
+#: pairs per block of the gather-compute-scatter pair loop (fits the L1 cache)
+BLOCK = 128
+# fields of the contact block, each BLOCK entries long, in the float scratch array
+C_DX = 0
+C_DY = 1
+C_DZ = 2
+C_R2 = 3
+C_VX = 4   # relative velocity c_i - c_j + gdot dz e_x
+C_VY = 5
+C_VZ = 6
+C_WX = 7   # omega_i + omega_j
+C_WY = 8
+C_WZ = 9
+C_HX = 10  # tangential spring (in: stored, out: advanced, projected, Coulomb-limited)
+C_HY = 11
+C_HZ = 12
+C_FX = 13  # force on i
+C_FY = 14
+C_FZ = 15
+C_TX = 16  # torque on i (the same on j)
+C_TY = 17
+C_TZ = 18
+N_CF = 19
+# fields of the vdW block (pairs inside r_c that do not touch), after the contact block
+V_OFF = N_CF * BLOCK
+V_DX = 0
+V_DY = 1
+V_DZ = 2
+V_R2 = 3
+V_FX = 4
+V_FY = 5
+V_FZ = 6
+N_VF = 7
+#: length of the float scratch array of :func:`_pair_forces`
+N_SCRATCH_F = (N_CF + N_VF) * BLOCK
+#: length of the integer scratch array: list slot k, i and j of the touching pairs, i and j
+#: of the vdW pairs
+N_SCRATCH_I = 5 * BLOCK
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def pair_scratch():
+    """Scratch arrays (float, int) of the blocked pair loop :func:`_pair_forces`."""
+    return np.empty(N_SCRATCH_F), np.empty(N_SCRATCH_I, np.int64)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _contact_block(fb, nc, d, kn, kt, gn_meff, mu, hertz, rognon, n_a, dt, update_hist, f_sat):
+    """Contact law Eqs. (1)-(2) (+ saturated vdW ``f_sat`` or Rognon Eq. (4)) for the ``nc``
+    touching pairs of the contact block: reads the C_DX ... C_HZ fields, writes C_FX ... C_TZ
+    and the spring C_HX ... C_HZ.  No gathers, scatters or reductions: a SIMD loop."""
+    rad = 0.5 * d
+    for c in range(nc):
+        dx = fb[C_DX * BLOCK + c]
+        dy = fb[C_DY * BLOCK + c]
+        dz = fb[C_DZ * BLOCK + c]
+        r = math.sqrt(fb[C_R2 * BLOCK + c])
+        rinv = 1.0 / r
+        nx = dx * rinv
+        ny = dy * rinv
+        nz = dz * rinv
+        delta = d - r
+        vrx = fb[C_VX * BLOCK + c]
+        vry = fb[C_VY * BLOCK + c]
+        vrz = fb[C_VZ * BLOCK + c]
+        vn = vrx * nx + vry * ny + vrz * nz
+        fac = 1.0
+        if hertz:
+            fac = math.sqrt(0.25 * delta * d)
+        fc = fac * (kn * delta - gn_meff * vn)  # Eq. (1), along n (on i)
+        wsx = rad * fb[C_WX * BLOCK + c]
+        wsy = rad * fb[C_WY * BLOCK + c]
+        wsz = rad * fb[C_WZ * BLOCK + c]
+        # tangential velocity at the contact point: v_t - (w_sum x n)
+        vtx = vrx - vn * nx - (wsy * nz - wsz * ny)
+        vty = vry - vn * ny - (wsz * nx - wsx * nz)
+        vtz = vrz - vn * nz - (wsx * ny - wsy * nx)
+        hx = fb[C_HX * BLOCK + c]
+        hy = fb[C_HY * BLOCK + c]
+        hz = fb[C_HZ * BLOCK + c]
+        if update_hist:
+            hx += vtx * dt
+            hy += vty * dt
+            hz += vtz * dt
+        hn = hx * nx + hy * ny + hz * nz  # keep u_t in the tangent plane
+        hx -= hn * nx
+        hy -= hn * ny
+        hz -= hn * nz
+        ktf = fac * kt
+        ftx = -ktf * hx  # Eq. (2), gamma_t = 0
+        fty = -ktf * hy
+        ftz = -ktf * hz
+        ft2 = ftx * ftx + fty * fty + ftz * ftz
+        fmax = mu * abs(fc)
+        if ft2 > fmax * fmax:  # Coulomb limit (a select in the SIMD loop)
+            sc = fmax / math.sqrt(ft2)
+            hx *= sc
+            hy *= sc
+            hz *= sc
+            ftx *= sc
+            fty *= sc
+            ftz *= sc
+        fn = fc + f_sat
+        if rognon:
+            fn -= math.sqrt(4.0 * kn * n_a * delta)  # Eq. (4)
+        fb[C_HX * BLOCK + c] = hx
+        fb[C_HY * BLOCK + c] = hy
+        fb[C_HZ * BLOCK + c] = hz
+        fb[C_FX * BLOCK + c] = fn * nx + ftx
+        fb[C_FY * BLOCK + c] = fn * ny + fty
+        fb[C_FZ * BLOCK + c] = fn * nz + ftz
+        # torque on i and on j: -R n x F_t (F_t acting on i)
+        fb[C_TX * BLOCK + c] = -rad * (ny * ftz - nz * fty)
+        fb[C_TY * BLOCK + c] = -rad * (nz * ftx - nx * ftz)
+        fb[C_TZ * BLOCK + c] = -rad * (nx * fty - ny * ftx)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _vdw_block(fb, nv, ham, d, s_min, s_max):
+    """vdW force Eq. (3) (saturated below ``s_min``, zero from ``s_max``) of the ``nv``
+    non-touching pairs of the vdW block: reads V_DX ... V_R2, writes V_FX ... V_FZ.  A SIMD
+    loop."""
+    d6 = d * d * d * d * d * d
+    for c in range(nv):
+        r = math.sqrt(fb[V_OFF + V_R2 * BLOCK + c])
+        rinv = 1.0 / r
+        s = r - d
+        fn = 0.0
+        if s < s_max:
+            if s < s_min:
+                s = s_min
+            a = s + 2.0 * d
+            b = s + d
+            fn = -(ham * d6 / (6.0 * s * s * a * a * b * b * b))  # Eq. (3)
+        fb[V_OFF + V_FX * BLOCK + c] = fn * (fb[V_OFF + V_DX * BLOCK + c] * rinv)
+        fb[V_OFF + V_FY * BLOCK + c] = fn * (fb[V_OFF + V_DY * BLOCK + c] * rinv)
+        fb[V_OFF + V_FZ * BLOCK + c] = fn * (fb[V_OFF + V_DZ * BLOCK + c] * rinv)
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def pair_rows(nl_start, n, pi):
+    """Row (particle ``i``) of every listed pair: ``pi[k] = i`` for ``nl_start[i] <= k <
+    nl_start[i + 1]`` (the flat pair loop of :func:`_pair_forces` reads it)."""
+    _check_csr(nl_start, n, pi.shape[0])
+    for i in range(n):
+        for k in range(nl_start[i], nl_start[i + 1]):
+            pi[k] = i
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_forces(
     pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
-    force, torque, acc, do_acc,
+    force, torque, acc, do_acc, fb, ib, pi,
 ):
-    """:func:`compute_forces` without zeroing ``force`` and ``torque`` first (they are added to)."""
+    """:func:`compute_forces` without zeroing ``force`` and ``torque`` first (they are added
+    to); ``fb``, ``ib``: scratch arrays from :func:`pair_scratch`; ``pi``: the row of every
+    pair (:func:`pair_rows`, valid for this list: the caller keeps it up to date).
+
+    The list is taken in chunks of :data:`BLOCK` pairs in list order.  A branch-free scan of a
+    chunk computes every separation (minimum image, r^2) and collects the touching pairs and
+    the other pairs inside the vdW range; the touching pairs' data are gathered into the
+    contact block, evaluated by a SIMD loop (:func:`_contact_block`) and scattered back, then
+    the same for the vdW block (:func:`_vdw_block`).  Forces are summed in a different order
+    than pair by pair, so results agree with a single scalar loop to round-off; the springs
+    are bit-identical.
+    """
+    if fb.shape[0] < N_SCRATCH_F or ib.shape[0] < N_SCRATCH_I:
+        raise ValueError("pair loop: scratch arrays shorter than N_SCRATCH_F / N_SCRATCH_I")
     n = pos.shape[0]
+    m = nl_start[n]
+    if pi.shape[0] < m:
+        raise ValueError("pair loop: pair-row array shorter than the pair list")
     d = prm[P_DIAM]
-    rad = 0.5 * d
+    d2 = d * d
+    coh = int(prm[P_COH])
+    ham = prm[P_HAM]
+    s_min = prm[P_SMIN]
+    s_max = prm[P_SMAX]
     kn = prm[P_KN]
     kt = prm[P_KT]
     gn_meff = prm[P_GN] * prm[P_MEFF]
     mu = prm[P_MU]
     hertz = prm[P_HERTZ] > 0.5
-    coh = int(prm[P_COH])
-    ham = prm[P_HAM]
-    s_min = prm[P_SMIN]
-    s_max = prm[P_SMAX]
+    rognon = coh == COH_ROGNON
     n_a = prm[P_NA]
-    rc = d
-    if coh == COH_VDW and ham > 0.0:
-        rc = d + s_max
-    rc2 = rc * rc
-    d6 = d * d * d * d * d * d
-    max_delta = 0.0
+    vdw = coh == COH_VDW and ham > 0.0
+    rc2 = d2
+    f_sat = 0.0
+    if vdw:
+        rc2 = (d + s_max) * (d + s_max)
+        # a touching pair (gap s < 0 < s_min) feels the saturated vdW force of Eq. (3)
+        f_sat = vdw_force(s_min, ham, d, s_min, s_max)
+    min_r2 = d2
     s00 = 0.0
     s01 = 0.0
     s02 = 0.0
@@ -415,135 +601,128 @@ def _pair_forces(
     s20 = 0.0
     s21 = 0.0
     s22 = 0.0
-    for i in range(n):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        zi = pos[i, 2]
-        fxi = 0.0
-        fyi = 0.0
-        fzi = 0.0
-        txi = 0.0
-        tyi = 0.0
-        tzi = 0.0
-        for k in range(nl_start[i], nl_start[i + 1]):
+    for k0 in range(0, m, BLOCK):
+        nq = min(BLOCK, m - k0)
+        # ---- scan: separations; every pair is written to the next free slot of both
+        # blocks, and the slot counts advance only for the touching (contact block) or the
+        # other pairs inside r_c (vdW block): a compaction without branches
+        nc = 0
+        nv = 0
+        for q in range(nq):
+            k = k0 + q
+            i = pi[k]
             j = nl_j[k]
-            dx, dy, dz = min_image(xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset)
+            dx, dy, dz = min_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                                   pos[i, 2] - pos[j, 2], L, offset)
             r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= rc2:
-                if update_hist:  # not touching: no spring (a plain store is cheaper than a test)
-                    hist[k, 0] = 0.0
-                    hist[k, 1] = 0.0
-                    hist[k, 2] = 0.0
-                continue
-            r = math.sqrt(r2)
-            rinv = 1.0 / r
-            nx = dx * rinv
-            ny = dy * rinv
-            nz = dz * rinv
-            delta = d - r
-            fn = 0.0
-            ftx = 0.0
-            fty = 0.0
-            ftz = 0.0
-            if delta > 0.0:
-                if delta > max_delta:
-                    max_delta = delta
-                vrx = vel[i, 0] - vel[j, 0] + gdot * dz
-                vry = vel[i, 1] - vel[j, 1]
-                vrz = vel[i, 2] - vel[j, 2]
-                vn = vrx * nx + vry * ny + vrz * nz
-                fac = 1.0
-                if hertz:
-                    fac = math.sqrt(0.25 * delta * d)
-                fc = fac * (kn * delta - gn_meff * vn)  # Eq. (1), along n (on i)
-                wsx = rad * (omega[i, 0] + omega[j, 0])
-                wsy = rad * (omega[i, 1] + omega[j, 1])
-                wsz = rad * (omega[i, 2] + omega[j, 2])
-                # tangential velocity at the contact point: v_t - (w_sum x n)
-                vtx = vrx - vn * nx - (wsy * nz - wsz * ny)
-                vty = vry - vn * ny - (wsz * nx - wsx * nz)
-                vtz = vrz - vn * nz - (wsx * ny - wsy * nx)
-                hx = hist[k, 0]
-                hy = hist[k, 1]
-                hz = hist[k, 2]
+            fb[C_DX * BLOCK + nc] = dx
+            fb[C_DY * BLOCK + nc] = dy
+            fb[C_DZ * BLOCK + nc] = dz
+            fb[C_R2 * BLOCK + nc] = r2
+            ib[nc] = k
+            ib[BLOCK + nc] = i
+            ib[2 * BLOCK + nc] = j
+            t_c = int(r2 < d2)
+            nc += t_c
+            if vdw:  # (d <= r_c: a touching pair is inside r_c too)
+                fb[V_OFF + V_DX * BLOCK + nv] = dx
+                fb[V_OFF + V_DY * BLOCK + nv] = dy
+                fb[V_OFF + V_DZ * BLOCK + nv] = dz
+                fb[V_OFF + V_R2 * BLOCK + nv] = r2
+                ib[3 * BLOCK + nv] = i
+                ib[4 * BLOCK + nv] = j
+                nv += int(r2 < rc2) - t_c
+            if r2 < min_r2:
+                min_r2 = r2
+        # ---- touching pairs: gather, contact law (SIMD), scatter
+        for c in range(nc):
+            k = ib[c]
+            i = ib[BLOCK + c]
+            j = ib[2 * BLOCK + c]
+            fb[C_VX * BLOCK + c] = vel[i, 0] - vel[j, 0] + gdot * fb[C_DZ * BLOCK + c]
+            fb[C_VY * BLOCK + c] = vel[i, 1] - vel[j, 1]
+            fb[C_VZ * BLOCK + c] = vel[i, 2] - vel[j, 2]
+            fb[C_WX * BLOCK + c] = omega[i, 0] + omega[j, 0]
+            fb[C_WY * BLOCK + c] = omega[i, 1] + omega[j, 1]
+            fb[C_WZ * BLOCK + c] = omega[i, 2] + omega[j, 2]
+            fb[C_HX * BLOCK + c] = hist[k, 0]
+            fb[C_HY * BLOCK + c] = hist[k, 1]
+            fb[C_HZ * BLOCK + c] = hist[k, 2]
+        if update_hist:  # no spring where not touching (the touching pairs' are stored below)
+            for k in range(k0, k0 + nq):
+                hist[k, 0] = 0.0
+                hist[k, 1] = 0.0
+                hist[k, 2] = 0.0
+        if nc > 0:
+            _contact_block(fb, nc, d, kn, kt, gn_meff, mu, hertz, rognon, n_a, dt,
+                           update_hist, f_sat)
+            for c in range(nc):
+                k = ib[c]
+                i = ib[BLOCK + c]
+                j = ib[2 * BLOCK + c]
+                fx = fb[C_FX * BLOCK + c]
+                fy = fb[C_FY * BLOCK + c]
+                fz = fb[C_FZ * BLOCK + c]
+                tx = fb[C_TX * BLOCK + c]
+                ty = fb[C_TY * BLOCK + c]
+                tz = fb[C_TZ * BLOCK + c]
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                force[j, 2] -= fz
+                torque[i, 0] += tx
+                torque[i, 1] += ty
+                torque[i, 2] += tz
+                torque[j, 0] += tx
+                torque[j, 1] += ty
+                torque[j, 2] += tz
                 if update_hist:
-                    hx += vtx * dt
-                    hy += vty * dt
-                    hz += vtz * dt
-                hn = hx * nx + hy * ny + hz * nz  # keep u_t in the tangent plane
-                hx -= hn * nx
-                hy -= hn * ny
-                hz -= hn * nz
-                ktf = fac * kt
-                ftx = -ktf * hx  # Eq. (2), gamma_t = 0
-                fty = -ktf * hy
-                ftz = -ktf * hz
-                ft2 = ftx * ftx + fty * fty + ftz * ftz
-                fmax = mu * abs(fc)
-                if ft2 > fmax * fmax:
-                    ft = math.sqrt(ft2)
-                    sc = fmax / ft
-                    hx *= sc
-                    hy *= sc
-                    hz *= sc
-                    ftx *= sc
-                    fty *= sc
-                    ftz *= sc
-                if update_hist:
-                    hist[k, 0] = hx
-                    hist[k, 1] = hy
-                    hist[k, 2] = hz
-                fn = fc
-                if coh == COH_ROGNON:
-                    fn -= math.sqrt(4.0 * kn * n_a * delta)  # Eq. (4)
-                # torque on i and on j: -R n x F_t (F_t acting on i)
-                tqx = -rad * (ny * ftz - nz * fty)
-                tqy = -rad * (nz * ftx - nx * ftz)
-                tqz = -rad * (nx * fty - ny * ftx)
-                txi += tqx
-                tyi += tqy
-                tzi += tqz
-                torque[j, 0] += tqx
-                torque[j, 1] += tqy
-                torque[j, 2] += tqz
-            else:
-                if update_hist:
-                    hist[k, 0] = 0.0
-                    hist[k, 1] = 0.0
-                    hist[k, 2] = 0.0
-            if coh == COH_VDW:
-                s = r - d
-                if s < s_max:
-                    if s < s_min:
-                        s = s_min
-                    a = s + 2.0 * d
-                    b = s + d
-                    fn -= ham * d6 / (6.0 * s * s * a * a * b * b * b)  # Eq. (3)
-            fx = fn * nx + ftx
-            fy = fn * ny + fty
-            fz = fn * nz + ftz
-            fxi += fx
-            fyi += fy
-            fzi += fz
-            force[j, 0] -= fx
-            force[j, 1] -= fy
-            force[j, 2] -= fz
-            if do_acc:
-                s00 += dx * fx
-                s01 += dx * fy
-                s02 += dx * fz
-                s10 += dy * fx
-                s11 += dy * fy
-                s12 += dy * fz
-                s20 += dz * fx
-                s21 += dz * fy
-                s22 += dz * fz
-        force[i, 0] += fxi
-        force[i, 1] += fyi
-        force[i, 2] += fzi
-        torque[i, 0] += txi
-        torque[i, 1] += tyi
-        torque[i, 2] += tzi
+                    hist[k, 0] = fb[C_HX * BLOCK + c]
+                    hist[k, 1] = fb[C_HY * BLOCK + c]
+                    hist[k, 2] = fb[C_HZ * BLOCK + c]
+                if do_acc:
+                    dx = fb[C_DX * BLOCK + c]
+                    dy = fb[C_DY * BLOCK + c]
+                    dz = fb[C_DZ * BLOCK + c]
+                    s00 += dx * fx
+                    s01 += dx * fy
+                    s02 += dx * fz
+                    s10 += dy * fx
+                    s11 += dy * fy
+                    s12 += dy * fz
+                    s20 += dz * fx
+                    s21 += dz * fy
+                    s22 += dz * fz
+        # ---- other pairs inside the vdW range: gather, Eq. (3) (SIMD), scatter
+        if nv > 0:
+            _vdw_block(fb, nv, ham, d, s_min, s_max)
+            for c in range(nv):
+                i = ib[3 * BLOCK + c]
+                j = ib[4 * BLOCK + c]
+                fx = fb[V_OFF + V_FX * BLOCK + c]
+                fy = fb[V_OFF + V_FY * BLOCK + c]
+                fz = fb[V_OFF + V_FZ * BLOCK + c]
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                force[j, 2] -= fz
+                if do_acc:
+                    dx = fb[V_OFF + V_DX * BLOCK + c]
+                    dy = fb[V_OFF + V_DY * BLOCK + c]
+                    dz = fb[V_OFF + V_DZ * BLOCK + c]
+                    s00 += dx * fx
+                    s01 += dx * fy
+                    s02 += dx * fz
+                    s10 += dy * fx
+                    s11 += dy * fy
+                    s12 += dy * fz
+                    s20 += dz * fx
+                    s21 += dz * fy
+                    s22 += dz * fz
     if do_acc:
         acc[0] += s00
         acc[1] += s01
@@ -554,7 +733,9 @@ def _pair_forces(
         acc[6] += s20
         acc[7] += s21
         acc[8] += s22
-    return max_delta
+    if min_r2 < d2:
+        return d - math.sqrt(min_r2)
+    return 0.0
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -618,6 +799,9 @@ def run_steps(
     rebuilds = 0
     max_delta = 0.0
     vmax = sf[3]
+    fb, ib = pair_scratch()
+    pi = np.empty(min(nl_j.shape[0], hist.shape[0]), np.int64)  # row of every pair
+    pair_rows(nl_start, n, pi)
     for step in range(n_steps):
         # ---- list validity over the coming step (sf[4]: max |disp| after the last drift)
         tsb = sf[0] - sf[2] + dt
@@ -642,6 +826,7 @@ def run_steps(
                 disp[i, 0] = 0.0
                 disp[i, 1] = 0.0
                 disp[i, 2] = 0.0
+            pair_rows(nl_start, n, pi)
             sf[2] = sf[0]
             sf[4] = 0.0
             rebuilds += 1
@@ -718,7 +903,7 @@ def run_steps(
         sf[5] += 1.0
         md = _pair_forces(
             pos, vel, omega, nl_start, nl_j, hist, L, off, gdot, prm, dt, True,
-            force, torque, acc, do_acc,
+            force, torque, acc, do_acc, fb, ib, pi,
         )
         if md > max_delta:
             max_delta = md
