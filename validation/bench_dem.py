@@ -385,6 +385,26 @@ def profile(steps: int) -> list[dict]:
                 nc += 1 if r2 < d2 else 0
         return s, nin, nc
 
+    def sublist(st, kind_of, kind):
+        """The pairs of the list whose kind (0 touching, 1 inside r_c, 2 skin only) is
+        ``kind``, as a CSR list with their springs."""
+        keep = kind_of[: st.n_pairs] == kind
+        rows = np.repeat(np.arange(st.n), np.diff(st.nl_start))
+        counts = np.bincount(rows[keep], minlength=st.n)
+        start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+        return start, st.nl_j[: st.n_pairs][keep].copy(), st.hist[: st.n_pairs][keep].copy()
+
+    @njit(cache=True, error_model="numpy", fastmath={"contract"})
+    def pair_kinds(pos, nl_start, nl_j, L, offset, rc2, d2, out):
+        """Kind of every listed pair: 0 touching, 1 inside r_c (vdW only), 2 skin only."""
+        for i in range(pos.shape[0]):
+            for k in range(nl_start[i], nl_start[i + 1]):
+                j = nl_j[k]
+                dx, dy, dz = K.min_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                                         pos[i, 2] - pos[j, 2], L, offset)
+                r2 = dx * dx + dy * dy + dz * dz
+                out[k] = 0 if r2 < d2 else (1 if r2 < rc2 else 2)
+
     rows = []
     us = 1e6
     print(f"profile of the built-in engine after {steps} shear steps of each reference scene "
@@ -454,7 +474,32 @@ def profile(steps: int) -> list[dict]:
         acc1[18] = 1.0
         # every part timed in turn within each round (interleaved), best of the rounds: a
         # shared machine's load then biases no part against another
+        # the force loop on the pairs of one kind only (same state): cost per pair of each kind
+        kinds = np.empty(st.n_pairs, np.int64)
+        pair_kinds(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2, kinds)
+        kind_lists = {kd: sublist(st, kinds, kd) for kd in range(3)}
+
+        def forces_kind(kd):
+            ks, kj, kh = kind_lists[kd]
+
+            def go():  # (the springs of these copies may grow: the Coulomb limit caps them)
+                K.compute_forces(st.pos, st.vel, st.omega, ks, kj, kh, st.L, st.sf[1], st.gdot,
+                                 prm, sc.dt, True, f, t, a, False)
+            return go
+
+        # the fixed cost of a compute_forces call from Python (argument checks, zeroing of
+        # the N forces and torques, scratch arrays), which the time loop does not pay: the
+        # force loop on an empty list, subtracted from the force-loop timings below
+        empty_list = np.zeros(n + 1, np.int64)
+
+        def forces_empty():
+            K.compute_forces(st.pos, st.vel, st.omega, empty_list, st.nl_j, st.hist, st.L,
+                             st.sf[1], st.gdot, prm, sc.dt, True, f, t, a, False)
+
         parts = {
+            "f_empty": (forces_empty, 100, 1),
+            "k0": (forces_kind(0), 100, 1), "k1": (forces_kind(1), 100, 1),
+            "k2": (forces_kind(2), 100, 1),
             "step": (whole, 1, nstep), "f": (forces(prm, True, False), 100, 1),
             "fa": (forces(prm, True, True), 100, 1), "fr": (forces(prm, False, False), 100, 1),
             "foff": (forces(prm_off, True, False), 100, 1),
@@ -471,6 +516,8 @@ def profile(steps: int) -> list[dict]:
                     fn()
                 tb[k] = min(tb[k], (time.process_time() - t0) / reps / per)
         st.hist[:] = h0
+        for k in ("k0", "k1", "k2", "f", "fa", "fr", "foff"):
+            tb[k] -= tb["f_empty"]
         every = nstep / max(box["rebuilds"], 1)
         t_step, t_f, t_fa, t_fr, t_foff = tb["step"], tb["f"], tb["fa"], tb["fr"], tb["foff"]
         t_tr, t_b, t_b0, t_int, t_s = tb["tr"], tb["b"], tb["b0"], tb["int"], tb["s"]
@@ -484,8 +531,12 @@ def profile(steps: int) -> list[dict]:
             vdw_force_us=(t_f - t_foff) * us, build_us=t_b * us,
             build_history_carry_us=(t_b - t_b0) * us, build_per_step_us=t_b / every * us,
             integration_us=t_int * us, sampling_per_step_us=t_s / sample_every * us,
-            sample_every=sample_every,
+            sample_every=sample_every, force_call_overhead_us=tb["f_empty"] * us,
         )
+        for kd, name in enumerate(("contact", "vdw_only", "skin")):
+            npk = int(kind_lists[kd][0][-1])
+            row[f"force_{name}_pairs_us"] = tb[f"k{kd}"] * us
+            row[f"force_per_{name}_pair_ns"] = tb[f"k{kd}"] / npk * 1e9 if npk else float("nan")
         row["remainder_us"] = row["step_us"] - row["force_loop_us"] - row["build_per_step_us"] - row["integration_us"]
         rows.append(row)
         print(f"--- {label}: {m} listed pairs ({m / n:.2f} per particle): {nc} contacts (Z = "
@@ -493,11 +544,15 @@ def profile(steps: int) -> list[dict]:
               f"only; r_list = {st.r_list:.3f} d")
         pct = lambda x: f"{x / row['step_us'] * 100:5.1f} %"  # noqa: E731
         print(f"  time step, all included        {row['step_us']:7.1f} us  ({n / t_step:.3g} particle-steps/s)")
-        print(f"  force loop                     {row['force_loop_us']:7.1f} us  {pct(row['force_loop_us'])}")
+        print(f"  force loop                     {row['force_loop_us']:7.1f} us  {pct(row['force_loop_us'])}"
+              f"  (net of the {row['force_call_overhead_us']:.1f} us of a compute_forces call on an empty list)")
         print(f"    traversal (min image + r^2)  {row['traversal_us']:7.1f} us  (all listed pairs)")
         print(f"    contact + cohesion physics   {row['force_loop_us'] - row['traversal_us']:7.1f} us  "
               f"({(row['force_loop_us'] - row['traversal_us']) / max(nc, 1) * 1e3:.1f} ns per contact incl. vdW pairs)")
         print(f"    of which vdW force           {row['vdw_force_us']:7.1f} us  (vdW on - off, same list)")
+        print("    force loop on one kind of pair alone: "
+              + ", ".join(f"{name} {row[f'force_per_{name}_pair_ns']:.1f} ns per pair"
+                          for name in ("contact", "vdw_only", "skin")))
         print(f"    of which history update      {row['history_update_us']:7.1f} us  (springs advanced and stored vs read only)")
         print(f"    stress virial (every 4th)    {0.25 * row['force_virial_extra_us']:7.1f} us")
         print(f"  list build                     {row['build_us']:7.1f} us  every {every:.0f} steps "
@@ -505,7 +560,7 @@ def profile(steps: int) -> list[dict]:
               f"(history carry-over {row['build_history_carry_us']:.0f} us of it)")
         print(f"  integration + LE shift/wrap    {row['integration_us']:7.1f} us  {pct(row['integration_us'])}")
         print(f"  remainder                      {row['remainder_us']:7.1f} us  {pct(row['remainder_us'])} "
-              "(the force loop inside the time loop, after the integration pass, costs more than alone)")
+              "(what the parts above do not account for)")
         print(f"  sampling in run()              {row['sampling_per_step_us']:7.2f} us/step "
               f"(one sample of {t_s * us:.0f} us every {sample_every} steps)")
     prov = _provenance()
