@@ -365,7 +365,7 @@ def classify(row: Mapping[str, Any]) -> tuple[str, str]:
             return float(v) if isinstance(v, (int, float)) else float("nan")
 
         return "nonstationary", (
-            "averages still drift (Geweke test, |z| > 3): p changes by "
+            "averages still drift (Geweke test at 3 sigma): p changes by "
             f"{num('drift_pressure'):+.1%} (z = {num('drift_pressure_z'):.2g}), tau by "
             f"{num('drift_shear_stress'):+.1%} (z = {num('drift_shear_stress_z'):.2g}) over the "
             "window; run with transient='auto' or a larger max_strain")

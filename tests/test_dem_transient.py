@@ -18,7 +18,6 @@ from scipy.signal import lfilter
 
 from cohesive_rheology.dem import Scene, run
 from cohesive_rheology.dem.result import (
-    DRIFT_Z,
     _kww_var_of_means,
     _pair_sums,
     check_due,
@@ -56,20 +55,21 @@ def test_pair_sums_give_the_exact_covariance_of_two_segment_means():
         m**2 * _kww_var_of_means(*corr[:2], np.array([m]), n, corr[2])[0], rel=1e-12)
 
 
-@pytest.mark.parametrize("n, tau, max_rate", [(300, 20.0, 0.065), (1000, 10.0, 0.02)])
+@pytest.mark.parametrize("n, tau, max_rate", [(300, 20.0, 0.05), (1000, 10.0, 0.02)])
 def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
-    # 15 and 100 correlation times.  Nominal rate at |z| > 3: 0.27 % for a Gaussian z; the
-    # error the drift is measured against is itself estimated (and detrended), so short windows
-    # have heavier tails: measured 4.4 % (15 times) and 0.4 % (100) on these 250 seeds,
-    # validation/dem_transient.py gives the rates over 2000 seeds.  The scatter of delta must
-    # match the reported delta_err (the covariance of the parts is in it): a naive error (no
-    # correlation) would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
+    # 15 and 100 correlation times.  Nominal rate 0.27 % (3 sigma, Student's t with
+    # n_eff - 1 degrees of freedom); the error the drift is measured against is itself
+    # estimated (and detrended), so short windows have heavier tails: about 2-3 % measured
+    # (validation/dem_transient.py, 2000 seeds).  The scatter of delta must match the reported
+    # delta_err (the covariance of the parts is in it): a naive error (no correlation) would
+    # give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
     rng = np.random.default_rng(11)
     tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(250)]
     z = np.array([t.z for t in tests])
-    rate = float(np.mean(np.abs(z) > DRIFT_Z))
+    rate = float(np.mean([t.stationary is False for t in tests]))
     assert rate <= max_rate, rate
-    assert all((abs(t.z) <= DRIFT_Z) == t.stationary for t in tests)
+    assert all((abs(t.z) <= t.z_crit) == t.stationary for t in tests)
+    assert all(t.z_crit >= 3.0 and t.dof >= 1 for t in tests)  # t quantile >= Gaussian
     robust_sd = float(np.median(np.abs(z)) / 0.6745)  # measured 1.27 and 1.12
     assert 0.9 < robust_sd < 1.4, robust_sd
     delta = np.array([t.delta for t in tests])
@@ -87,17 +87,18 @@ def test_exponential_decay_is_flagged_and_truncated_near_the_mse_optimum():
     d_opt = int(d[np.argmin(bias**2 + sig**2 * tau / m)])  # 146 samples
     rng = np.random.default_rng(5)
     strain = np.arange(n) * 0.01
-    cuts, z_after, dev = [], [], []
+    cuts, z_after, dev = [], [], []  # z_after: stationary after the cut
     for _ in range(40):
         x = 1.0 + amp * np.exp(-np.arange(n) / t_dec) + sig * ar1(n, tau, rng)
         fixed = choose_window(strain, x, x, transient_strain=0.0, transient="fixed")
-        assert fixed.drift_pressure.stationary is False and fixed.drift_pressure.z < -DRIFT_Z
+        assert fixed.drift_pressure.stationary is False
+        assert fixed.drift_pressure.z < -fixed.drift_pressure.z_crit
         assert fixed.start == 0 and not fixed.truncated
         auto = choose_window(strain, x, x, transient_strain=0.0, transient="auto")
         assert auto.truncated and auto.start == mser_truncation(x)
         assert auto.transient_strain == pytest.approx(strain[auto.start - 1])
         cuts.append(auto.start)
-        z_after.append(auto.drift_pressure.z)
+        z_after.append(auto.drift_pressure.stationary)
         dev.append((auto.pressure.mean - 1.0) / auto.pressure.sem)
     cuts = np.array(cuts)
     # MSER stops where the remaining bias is about one noise sd per batch: mostly 0.3-1.5 d_opt
@@ -106,8 +107,8 @@ def test_exponential_decay_is_flagged_and_truncated_near_the_mse_optimum():
     assert np.all((cuts >= 0.2 * d_opt) & (cuts <= 2.5 * d_opt)), (d_opt, cuts)
     # MSER leaves a residual bias of ~0.5 error (it truncates before d_opt), which the drift
     # test still sees in ~10 % of the seeds (then a run with transient="auto" goes on)
-    assert np.mean(np.abs(z_after) <= DRIFT_Z) >= 0.8
-    # the fixed window is biased by ~20 of its errors; after the cut the bias is below 1.5
+    assert np.mean(z_after) >= 0.8
+    # the fixed window is biased by ~2 of its (drift-inflated) errors; after the cut < 1.5
     assert abs(np.mean(dev)) < 1.5 and np.mean(np.abs(np.array(dev)) < 3.0) >= 0.85
 
 
@@ -147,7 +148,7 @@ def test_stop_rule_needs_a_stationary_window_in_auto_mode():
     rng = np.random.default_rng(9)
     n = 1000
     s = np.arange(n) * 0.01
-    x = 1.0 + 0.3 * np.exp(-np.arange(n) / 300.0) + 0.02 * ar1(n, 10.0, rng)  # drifts throughout
+    x = 1.0 + 0.2 * (1.0 - np.arange(n) / n) + 0.02 * ar1(n, 10.0, rng)  # drifts throughout
     stop, why, w = stop_check(s, x, x, transient_strain=0.0, target_rel_err=0.5)
     assert stop and why == "target_rel_err"  # fixed: the error target alone
     stop, why, w = stop_check(s, x, x, transient_strain=0.0, target_rel_err=0.5, transient="auto")
@@ -186,7 +187,7 @@ def test_dem_run_averaged_from_the_start_is_flagged(seed):
     sc = Scene(phi=0.55, gamma_hat=1e-2, n_particles=400, seed=seed)
     r = run(sc, strain=0.5, average_strain=0.5, progress=False)
     assert r.stationary is False
-    assert max(abs(r.drift_pressure_z), abs(r.drift_shear_stress_z)) > DRIFT_Z
+    assert max(abs(r.drift_pressure_z), abs(r.drift_shear_stress_z)) > 3.0
     assert r.drift_shear_stress < 0  # it relaxes downwards
     row = r.to_row()
     for k in ("stationary", "drift_pressure", "drift_pressure_z", "drift_shear_stress",

@@ -48,6 +48,7 @@ def run(
     checkpoint_every: float = 300.0,
     resume: bool = True,
     ranks: int = 1,
+    transient: str = "fixed",
     **kw: Any,
 ) -> ShearResult:
     """Shear ``scene`` to ``strain`` and average the last ``average_strain``.
@@ -68,7 +69,8 @@ def run(
         at least ``strain`` has been run; continue up to ``max_strain`` otherwise.  The transient
         ``strain - average_strain`` is always discarded.
     max_strain : float, optional
-        Upper bound on the strain with ``target_rel_err`` (default ``4 * strain``).
+        Upper bound on the strain with ``target_rel_err`` or ``transient="auto"`` (default
+        ``4 * strain``).
     progress : bool
         Show a tqdm progress bar (False: quiet, for batch use).
     checkpoint : path, optional
@@ -80,6 +82,13 @@ def run(
         Resume from ``checkpoint`` if it exists.
     ranks : int
         MPI ranks (LAMMPS engine only).
+    transient : {"fixed", "auto"}
+        ``"fixed"`` (default): the transient is ``strain - average_strain``.  ``"auto"``: that
+        is the minimum; when the window drifts (Geweke test, ``ShearResult.stationary``) its
+        start moves to the MSER truncation point, and the run goes on past ``strain``, up to
+        ``max_strain``, until the window is stationary (see
+        :func:`cohesive_rheology.dem.result.choose_window`).  Either way every result reports
+        the test (``stationary``, ``drift_pressure``, ``drift_pressure_z``, ...).
     **kw
         Engine-specific options, passed through: builtin ``skin`` (Verlet skin, d),
         ``sample_every`` (steps per sample), ``acc_every`` (stress accumulated every n-th step),
@@ -108,6 +117,7 @@ def run(
             target_rel_err=target_rel_err,
             max_strain=max_strain,
             progress=progress,
+            transient=transient,
             **kw,
         )
     from .engine import run_builtin
@@ -122,5 +132,6 @@ def run(
         checkpoint=checkpoint,
         checkpoint_every=checkpoint_every,
         resume=resume,
+        transient=transient,
         **kw,
     )

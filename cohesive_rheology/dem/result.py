@@ -38,7 +38,7 @@ __all__ = [
     "choose_window",
     "check_due",
     "stop_check",
-    "DRIFT_Z",
+    "DRIFT_ALPHA",
     "TRANSIENT_MODES",
     "integrated_time",
     "ratio_average",
@@ -378,12 +378,13 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
 
 
 # ---------------------------------------------------------------------------- stationarity
-#: Two-sided critical |z| of :func:`drift_test`: a window whose drift z-score exceeds it is
-#: not stationary.  3 is the 0.27 % level of a Gaussian; the z-scores of windows only 8-50
-#: correlation times long have heavier tails (their error is itself uncertain by ~30 %), so the
-#: measured false-alarm rate is 5 % (8 correlation times) to 1.3-1.8 % (17-50) per quantity on
-#: AR(1) series; a run's verdict tests p and tau (``tests/test_dem_transient.py``, docs/dem.md).
-DRIFT_Z = 3.0
+#: Two-sided level of :func:`drift_test`: a window whose drift exceeds the ``1 - alpha/2``
+#: quantile of Student's t (``nu = n_eff - 1`` of the reference part) is not stationary.
+#: 0.0027 is the 3-sigma level of a Gaussian (``z_crit = 3`` for long windows; 3.7 for
+#: ``n_eff = 13``).  Measured false-alarm rates per quantity on stationary AR(1) series are
+#: higher, 1.9-3.0 % for 8-50 correlation times, 0.75 % for 200 (the error the drift is
+#: measured against is itself estimated; ``validation/dem_transient.py``, docs/dem.md).
+DRIFT_ALPHA = 0.0027
 #: Fractions of the window compared by :func:`drift_test` (Geweke 1992: first 10 %, last 50 %).
 DRIFT_FIRST = 0.1
 DRIFT_LAST = 0.5
@@ -403,15 +404,19 @@ class DriftTest:
         ``mean(last part) - mean(first part)`` (units of the series).
     delta_err : float
         Standard error of ``delta`` for a stationary series with the correlation fitted to the
-        blocking curve of the whole window (covariance of the two parts included).
+        blocking curve of the detrended reference part (covariance of the two parts included).
     z : float
         ``delta / delta_err`` (nan when not tested).
     rel : float
         ``delta / |mean|`` of the whole window: the relative drift.
     p_value : float
-        Two-sided Gaussian p-value of ``z``.
+        Two-sided p-value of ``z`` (Student's t with ``dof`` degrees of freedom).
     stationary : bool or None
         ``|z| <= z_crit``; None when the window is too short to test (fewer than 16 samples).
+    dof : float
+        Degrees of freedom of the error, ``n_eff - 1`` of the reference part (at least 1).
+    z_crit : float
+        The critical value used, ``t_{1 - alpha/2}(dof)``.
     """
 
     delta: float
@@ -420,6 +425,8 @@ class DriftTest:
     rel: float
     p_value: float
     stationary: bool | None
+    dof: float = math.nan
+    z_crit: float = math.nan
 
 
 def _pair_sums(corr: tuple[float, float, float], lengths: np.ndarray, n: int) -> np.ndarray:
@@ -436,7 +443,7 @@ def _pair_sums(corr: tuple[float, float, float], lengths: np.ndarray, n: int) ->
 
 
 def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT_LAST,
-               z_crit: float = DRIFT_Z) -> DriftTest:
+               alpha: float = DRIFT_ALPHA) -> DriftTest:
     """Is the window stationary?  Geweke's comparison of its first and last parts.
 
     Geweke's (1992) diagnostic compares the mean of the first ``first`` (10 %) of a series with
@@ -454,11 +461,18 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     as a long correlation time, and a 20 % smooth drift over the window on 2 % noise gave
     ``|z| = 2-3`` (not flagged); now ``|z| = 8-19``.
 
-    False alarms on stationary AR(1) series at the default ``z_crit = 3`` (0.27 % for a
-    Gaussian z): 5 % for windows 8 correlation times long, 1.3-1.8 % for 17-50, 0.7 % for 200
-    (the error the drift is measured against is itself estimated, and the detrending lowers it
-    a little, so z has heavier tails than a Gaussian for short windows;
-    ``tests/test_dem_transient.py``, docs/dem.md).
+    The z-score is compared with Student's t with ``nu = n_eff - 1`` degrees of freedom of the
+    reference (its error is estimated from about ``n_eff`` independent samples: a
+    Welch-Satterthwaite-type small-sample correction) at the two-sided level ``alpha``.
+
+    False alarms on stationary AR(1) series at the default ``alpha = 0.27 %`` (3 sigma), 2000
+    seeds each: 1.9 % for windows 8 correlation times long, 3.0 % for 15, 2.4 % for 50,
+    0.75 % for 200: above the nominal level, because the error is itself uncertain and the
+    detrending lowers it a little (robust sd of z 1.27, 1.36, 1.13, 1.04;
+    ``validation/dem_transient.py``, ``data/dem_transient.json``).  Power, on 1000 samples
+    of noise sd 5 % with 10-sample correlation: an exponential decay by 30 % of the mean with
+    a time constant of 50 samples is flagged in every seed, with 20 samples in 79 %, by 10 %
+    (50 samples) in 42 %.
 
     Parameters
     ----------
@@ -466,8 +480,8 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
         Equally spaced samples of the averaging window.
     first, last : float
         Fractions of the window at its start and end that are compared, ``first + last <= 1``.
-    z_crit : float
-        Two-sided critical value (default :data:`DRIFT_Z`).
+    alpha : float
+        Two-sided level, in (0, 1) (default :data:`DRIFT_ALPHA`).
 
     Returns
     -------
@@ -480,8 +494,8 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     if not (0 < first < 1 and 0 < last < 1 and first + last <= 1 + 1e-12):
         raise ValueError(f"first and last must be in (0, 1) with first + last <= 1, got "
                          f"first={first}, last={last}")
-    if not z_crit > 0:
-        raise ValueError(f"z_crit must be > 0, got {z_crit}")
+    if not 0 < alpha < 1:
+        raise ValueError(f"alpha must be in (0, 1), got {alpha}")
     x = np.asarray(x, dtype=float).ravel()
     n = x.size
     nan = math.nan
@@ -510,8 +524,12 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     var = sig2 * (s_a / a**2 + s_b / nb**2 - 2.0 * cov / (a * nb))
     err = math.sqrt(max(var, 0.0))
     z = delta / err if err > 0 else (0.0 if delta == 0 else math.copysign(math.inf, delta))
-    pval = math.erfc(abs(z) / math.sqrt(2.0))
-    return DriftTest(delta, err, float(z), rel, float(pval), bool(abs(z) <= z_crit))
+    from scipy.stats import t as student_t
+
+    dof = max(float(ref.n_eff) - 1.0, 1.0)
+    z_crit = float(student_t.ppf(1.0 - 0.5 * alpha, dof))
+    pval = float(2.0 * student_t.sf(abs(z), dof))
+    return DriftTest(delta, err, float(z), rel, pval, bool(abs(z) <= z_crit), dof, z_crit)
 
 
 def mser_truncation(x: np.ndarray, *, batch: int = MSER_BATCH, max_frac: float = 0.5) -> int:
@@ -610,7 +628,7 @@ def choose_window(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.nda
     MSER truncation point when the window drifts.
 
     ``"fixed"``: the samples with ``strain >= transient_strain``, tested by :func:`drift_test`.
-    ``"auto"``: the same; if p or tau drifts (``|z| > DRIFT_Z``), the start moves on to the
+    ``"auto"``: the same; if p or tau drifts (:func:`drift_test`), the start moves on to the
     later of the MSER-5 truncation points (:func:`mser_truncation`) of p and tau in that
     window (at most half of it is discarded) and the shorter window is tested again.  Both
     engines' run loops (the stop decision) and :func:`result_from_samples` call this, so the
@@ -836,7 +854,7 @@ class ShearResult:
         ``1/sqrt(n_eff)``; z-scores of such runs have heavier tails than a Gaussian.
     stationary : bool or None
         Whether the averaging window passed the stationarity test (:func:`drift_test`,
-        Geweke's first-10 % against last-50 % comparison, ``|z| <= DRIFT_Z`` = 3) for both
+        Geweke's first-10 % against last-50 % comparison at the 3-sigma level) for both
         p and tau; None when the window was too short to test.  False means the averages
         still drift: a longer transient (``transient="auto"``) or a longer run is needed.
     drift_pressure, drift_pressure_z : float
