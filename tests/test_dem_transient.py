@@ -259,3 +259,18 @@ def test_lammps_driver_checks_the_stop_rule_on_the_shared_schedule(tmp_path):
     assert res.extra["stop_checks"] == expected
     assert 3 <= expected < len(past) / 2, (expected, len(past))
     assert res.transient == "fixed" and res.stationary in (True, False, None)
+
+
+@pytest.mark.skipif(not _lammps_ok(), reason='needs pip install "cohesive-rheology[lammps]"')
+def test_lammps_auto_transient_reports_like_the_builtin_engine(tmp_path):
+    # averaged from the start of shear, with the automatic transient: the same window rule and
+    # the same report as the built-in engine (transient, transient_strain, stationary)
+    sc = Scene(phi=0.60, gamma_hat=2e-2, n_particles=200, seed=2)
+    res = run(sc, strain=0.3, average_strain=0.3, engine="lammps", transient="auto",
+              max_strain=0.9, workdir=tmp_path, progress=False)
+    assert res.transient == "auto"
+    assert res.extra["stopped_by"] in ("stationary", "max_strain")
+    if res.extra["stopped_by"] == "stationary":
+        assert res.stationary is not False
+    assert 0.0 <= res.transient_strain < res.strain and res.strain <= 0.9 + 1e-6
+    assert np.isfinite(res.z_ext) and np.isfinite(res.drift_pressure_z)
