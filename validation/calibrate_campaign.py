@@ -409,6 +409,10 @@ def honest_comparison(now: dict, seed: dict, before: dict, sizes: list[int]) -> 
                              f"{ve(m, k)} | {ve(a, k)} | {shift:+.2f} | {ea / eb:.2f} | {rc} |")
     note = ("No constant moves by more than its standard error." if not big else
             "Moves beyond one standard error: " + ", ".join(big) + ".")
+    note += ("  Where the point counts differ (before / now) a point near a selection "
+             "threshold (regime share 0.8, |phi - phi_c| <= 0.005) crossed it because the "
+             "constants of the earlier steps moved a little: such a shift is a selection "
+             "effect, not one of the weights.")
     return "\n".join(lines) + "\n\n" + note
 
 
@@ -527,6 +531,7 @@ def main() -> int:
           "# my-sweep.toml",
           "name = \"my-sweep\"",
           "output = \"data/dem/my-sweep.csv\"",
+          "replicas = 4          # seeds 0..3 of every point: calibrate pools them",
           "[run]",
           "strain = 4.0",
           "average_strain = 2.0",
