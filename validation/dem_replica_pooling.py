@@ -564,6 +564,14 @@ def write_sweep_csv(cache: dict[str, dict]) -> int:
     return len(rows)
 
 
+def _git_describe(path: Path) -> str:
+    import subprocess
+
+    r = subprocess.run(["git", "describe", "--always", "--dirty"], cwd=path,
+                       capture_output=True, text=True, check=False)
+    return r.stdout.strip() or "unknown"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--run", action="store_true",
@@ -599,6 +607,10 @@ def main(argv: list[str] | None = None) -> int:
     OUT.write_text(json.dumps({
         "script": "validation/dem_replica_pooling.py",
         "code_version": code_version(),
+        "code_version_note": ("code_version is that of the imported package (run with "
+                              "PYTHONPATH=<frozen worktree> it is the engine snapshot the "
+                              "replicas ran with); script_version is this script's checkout"),
+        "script_version": _git_describe(ROOT),
         "inputs": {"series": str(SERIES.relative_to(ROOT)), "series_sha256": sha,
                    "replica_provenance": str(META_IN.relative_to(ROOT)),
                    "runset": "long (strain 12, averages over the last 10)"},
