@@ -41,14 +41,18 @@ PHI_LIST = (0.52, 0.55, 0.57, 0.58, 0.59, 0.60, 0.605, 0.614, 0.62, 0.63, 0.64)
 
 
 def dataset(n_particles: int | None = N_MAIN):
-    """Good rows of mu = 0.1 Hookean runs of one system size (empty DataFrame if none)."""
+    """Good rows of mu = 0.1 Hookean runs (no cohesion or vdW) of one system size, seed replicas
+    pooled and errors as the calibration uses them (:func:`calibration.replica_errors`); empty
+    DataFrame if none."""
     import pandas as pd
 
     files = sorted(f for f in glob.glob(DATA_GLOB) if "dryrun" not in f)
     if not files:
         return pd.DataFrame(columns=["phi", "gamma_hat", "bond", "pressure", "pressure_err"])
     df = cal.load_dataset(files)
-    return cal.good_points(df, mu=0.1, contact="hookean", n_particles=n_particles)
+    good = cal.good_points(df, mu=0.1, contact="hookean", cohesion="vdw", n_particles=n_particles)
+    # seed replicas pooled into one point each, with the honest error the fits use
+    return cal.replica_errors(good, cr.parameter_set("hookean-vdw", 0.1))
 
 
 #: a second system size shown with open symbols where it exists
