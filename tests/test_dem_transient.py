@@ -59,10 +59,9 @@ def test_pair_sums_give_the_exact_covariance_of_two_segment_means():
 def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
     # 15 and 100 correlation times.  Nominal rate 0.27 % (3 sigma, Student's t with
     # n_eff - 1 degrees of freedom); the error the drift is measured against is itself
-    # estimated (and detrended), so short windows have heavier tails: about 2-3 % measured
-    # (validation/dem_transient.py, 2000 seeds).  The scatter of delta must match the reported
-    # delta_err (the covariance of the parts is in it): a naive error (no correlation) would
-    # give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
+    # fitted, so short windows have heavier tails: about 2 % measured
+    # (validation/dem_transient.py); here 1.6 % and 0.4 %.  A naive error (no correlation)
+    # would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
     rng = np.random.default_rng(11)
     tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(250)]
     z = np.array([t.z for t in tests])
@@ -70,11 +69,21 @@ def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
     assert rate <= max_rate, rate
     assert all((abs(t.z) <= t.z_crit) == t.stationary for t in tests)
     assert all(t.z_crit >= 3.0 and t.dof >= 1 for t in tests)  # t quantile >= Gaussian
-    robust_sd = float(np.median(np.abs(z)) / 0.6745)  # measured 1.27 and 1.12
-    assert 0.9 < robust_sd < 1.4, robust_sd
+    robust_sd = float(np.median(np.abs(z)) / 0.6745)  # measured 1.07 and 1.02
+    assert 0.85 < robust_sd < 1.25, robust_sd
+    # the exact sd of delta for AR(1) (rho(t) = a^t = exp(-t/T)) from the same pair sums:
+    # the scatter of delta must match it, and the typical reported error too (measured
+    # median err / exact 0.87 and 0.97; without the detrended expectation 0.8 at 15 times)
+    a_ = (tau - 1.0) / (tau + 1.0)
+    na, nb = round(0.1 * n), round(0.5 * n)
+    sm = _pair_sums((-1.0 / math.log(a_), 1.0, 0.0),
+                    np.array([n, na, nb, n - nb, n - na, n - nb - na]), n)
+    exact = 0.05 * math.sqrt(sm[1] / na**2 + sm[2] / nb**2
+                             - (sm[0] - sm[3] - sm[4] + sm[5]) / (na * nb))
     delta = np.array([t.delta for t in tests])
     err = np.array([t.delta_err for t in tests])
-    assert 0.9 < delta.std() / np.sqrt(np.mean(err**2)) < 1.3  # measured 1.15 and 1.03
+    assert 0.85 < delta.std() / exact < 1.15
+    assert 0.8 < np.median(err) / exact < 1.15
 
 
 def test_exponential_decay_is_flagged_and_truncated_near_the_mse_optimum():

@@ -275,7 +275,7 @@ def main(argv: list[str] | None = None) -> int:
         "code_version": code_version(),
         "drift_test": {"alpha": DRIFT_ALPHA, "critical": "Student t, nu = n_eff - 1 of the reference",
                        "first": 0.1, "last": 0.5,
-                       "reference": "window after its first 10 %, linear trend removed"},
+                       "reference": "window after its first 10 %, quadratic trend removed, detrended blocking expectation"},
         "mser_batch": MSER_BATCH,
         "replica_series": str(SERIES.relative_to(ROOT)),
         "replica_series_code_version": sorted({r["code_version"] for r in load_cache().values()}),

@@ -169,8 +169,15 @@ def _kww_var_of_means(t_rel: float, beta: float, lengths: np.ndarray, n: int,
     return np.maximum(v, 1e-300)
 
 
+def _block_means(y: np.ndarray, length: int, blocks: int) -> np.ndarray:
+    """Means of the last ``blocks`` blocks of ``length`` samples (the blocks of
+    :func:`_blocking_levels` at that level)."""
+    m = length * blocks
+    return y[y.size - m:].reshape(blocks, length).mean(axis=1)
+
+
 def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
-               integrated: float, oscillating: bool = False
+               integrated: float, oscillating: bool = False, detrended: int = 0
                ) -> tuple[float, float, tuple[float, float, float]]:
     """Standard error from a correlation model fitted to the blocking curve.
 
@@ -185,6 +192,15 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
     (longer correlations cannot be resolved), and the error is the model's ``Var(mean_n)``.
     With ``oscillating`` the model has a factor ``cos(omega t / T)`` (``0 <= omega <= 3``)
     for series with an anticorrelated lobe, such as the linearised stress ratio.
+
+    With ``detrended = k > 0``, ``x`` is the residual ``P y`` of a stationary series ``y``
+    after its least-squares polynomial of degree ``k`` (``P = I - U U^T`` with ``U`` the
+    orthonormal polynomials of degree 1..k, besides the mean), and the expectation includes
+    the trend removal: with ``R = A P y`` the block means (operator ``A``) and ``C`` the
+    correlation matrix, ``E[sum (R - mean R)^2] = b [v(L) - v(m)]
+    - 2 sum_j [G_j.K_j - sum G_j sum K_j / b] + sum_jl Q_jl [G_j.G_l - sum G_j sum G_l / b]``
+    (units of sigma^2), ``G_j = A u_j``, ``K_j = A C u_j``, ``Q = U^T C U``.  The error
+    returned is still that of the mean of the stationary ``y``.
 
     Returns ``(sem, tau_int, (T, beta, omega))`` with ``tau_int = n sem^2 / sigma^2`` in
     samples and the fitted shape of ``rho``.
@@ -210,11 +226,42 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
 
     lm = np.concatenate((ls, ms))  # both length sets in one pass over the correlation sums
     nl = ls.size
+    if detrended:
+        from scipy.fft import irfft, next_fast_len, rfft
+
+        tt = np.linspace(-1.0, 1.0, n)
+        basis, _ = np.linalg.qr(np.vander(tt, detrended + 1, increasing=True))
+        u_cols = basis[:, 1:]  # orthonormal polynomials of degree 1..k (orthogonal to 1)
+        nk = u_cols.shape[1]
+        # per level: block means of the basis (b, k), their sums and Gram matrices
+        g_lv = [np.stack([_block_means(u_cols[:, j], int(L), int(b)) for j in range(nk)], 1)
+                for L, b in zip(ls, bs)]
+        g_sum = [g.sum(axis=0) for g in g_lv]
+        g_gram = [g.T @ g - np.outer(gs, gs) / b for g, gs, b in zip(g_lv, g_sum, bs)]
+        lags = np.arange(n, dtype=float)
+        nfft = next_fast_len(3 * n - 2, real=True)
+        u_hat = rfft(u_cols, n=nfft, axis=0)  # C u = rho-kernel * u, by FFT
 
     def model(p: np.ndarray) -> np.ndarray:
         t_rel, beta, om = shape(p)
         v = _kww_var_of_means(t_rel, beta, lm, n, om)
-        return math.exp(p[0]) * np.maximum(v[:nl] - v[nl:], 1e-300) / (bs - 1.0)
+        e = np.maximum(v[:nl] - v[nl:], 1e-300)
+        if detrended:
+            with np.errstate(over="ignore", under="ignore"):
+                rho = np.exp(-((lags / t_rel) ** beta))
+                if om:
+                    rho = rho * np.cos(om * lags / t_rel)
+            kern_hat = rfft(np.concatenate((rho[:0:-1], rho)), n=nfft)
+            cu = irfft(kern_hat[:, None] * u_hat, n=nfft, axis=0)[n - 1:2 * n - 1]
+            q = u_cols.T @ cu
+            corr = np.empty(nl)
+            for i, (L, b) in enumerate(zip(ls, bs)):
+                m = int(L) * int(b)
+                kb = cu[n - m:].reshape(int(b), int(L), nk).mean(axis=1)
+                cross = float(np.sum(g_lv[i] * kb) - g_sum[i] @ kb.sum(axis=0) / b)
+                corr[i] = (-2.0 * cross + float(np.sum(q * g_gram[i]))) / b
+            e = np.maximum(e + corr, 1e-300)
+        return math.exp(p[0]) * e / (bs - 1.0)
 
     def resid(p: np.ndarray) -> np.ndarray:
         return w * (np.log(v_obs) - np.log(model(p)))
@@ -380,14 +427,16 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
 # ---------------------------------------------------------------------------- stationarity
 #: Two-sided level of :func:`drift_test`: a window whose drift exceeds the ``1 - alpha/2``
 #: quantile of Student's t (``nu = n_eff - 1`` of the reference part) is not stationary.
-#: 0.0027 is the 3-sigma level of a Gaussian (``z_crit = 3`` for long windows; 3.7 for
-#: ``n_eff = 13``).  Measured false-alarm rates per quantity on stationary AR(1) series are
-#: higher, 1.9-3.0 % for 8-50 correlation times, 0.75 % for 200 (the error the drift is
-#: measured against is itself estimated; ``validation/dem_transient.py``, docs/dem.md).
+#: 0.0027 is the 3-sigma level of a Gaussian (``z_crit = 3`` for long windows; 3.5-4.3 for
+#: windows 8-15 correlation times long).  Measured false-alarm rates per quantity on
+#: stationary AR(1) series are higher, about 2 % for 8-50 correlation times (the error the
+#: drift is measured against is itself fitted; ``validation/dem_transient.py``, docs/dem.md).
 DRIFT_ALPHA = 0.0027
 #: Fractions of the window compared by :func:`drift_test` (Geweke 1992: first 10 %, last 50 %).
 DRIFT_FIRST = 0.1
 DRIFT_LAST = 0.5
+#: Degree of the polynomial trend removed from the reference part before its error is fitted.
+DRIFT_DETREND = 2
 #: Batch size (samples) of the MSER truncation rule (MSER-5, White et al. 2000).
 MSER_BATCH = 5
 #: Transient modes of ``run`` and :func:`choose_window`.
@@ -451,28 +500,26 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     - 2 Cov)``, standard normal for a stationary series.  Geweke estimates each variance from
     the spectral density at zero frequency of its own part, which needs parts many correlation
     times long; the DEM's 2-strain windows hold only 7-16.  Here the variances and the
-    covariance come from the correlation model that :func:`block_average` fits to the blocking
-    curve of the window after its first part, less its least-squares linear trend
-    (``rho(t) = exp(-(t/T)^beta) cos(omega t/T)``, scaled to reproduce that part's standard
-    error): for contiguous parts ``A = [0, a)``, ``B = [b, n)``, with
-    ``S(m) = sum_{i,j<m} rho(|i-j|)``,
+    covariance come from the correlation model ``rho(t) = exp(-(t/T)^beta) cos(omega t/T)``
+    fitted to the blocking curve (:func:`_model_sem`) of the window after its first part, less
+    its least-squares quadratic trend (:data:`DRIFT_DETREND`), with the exact expectation of
+    the blocking curve of such a detrended stationary series: for contiguous parts
+    ``A = [0, a)``, ``B = [b, n)``, with ``S(m) = sum_{i,j<m} rho(|i-j|)``,
     ``Cov(sum_A, sum_B) = sigma^2 [S(n) - S(b) - S(n - a) + S(b - a)] / 2``.  Without these
-    two precautions the drift inflates the error it is measured against: the fit reads a trend
-    as a long correlation time, and a 20 % smooth drift over the window on 2 % noise gave
-    ``|z| = 2-3`` (not flagged); now ``|z| = 8-19``.
+    precautions the drift inflates the error it is measured against (the fit reads a trend as
+    a long correlation time: a smooth 20 % drift over the window on 2 % noise gave
+    ``|z| = 2-3`` and passed; now ``|z| = 15-30``), and without the detrended expectation the
+    error is 20 % too small for windows 15 correlation times long.
 
     The z-score is compared with Student's t with ``nu = n_eff - 1`` degrees of freedom of the
     reference (its error is estimated from about ``n_eff`` independent samples: a
     Welch-Satterthwaite-type small-sample correction) at the two-sided level ``alpha``.
 
-    False alarms on stationary AR(1) series at the default ``alpha = 0.27 %`` (3 sigma), 2000
-    seeds each: 1.9 % for windows 8 correlation times long, 3.0 % for 15, 2.4 % for 50,
-    0.75 % for 200: above the nominal level, because the error is itself uncertain and the
-    detrending lowers it a little (robust sd of z 1.27, 1.36, 1.13, 1.04;
-    ``validation/dem_transient.py``, ``data/dem_transient.json``).  Power, on 1000 samples
-    of noise sd 5 % with 10-sample correlation: an exponential decay by 30 % of the mean with
-    a time constant of 50 samples is flagged in every seed, with 20 samples in 79 %, by 10 %
-    (50 samples) in 42 %.
+    Measured on stationary AR(1) series and exponential decays in
+    ``validation/dem_transient.py`` (``data/dem_transient.json``, docs/dem.md): the false-alarm
+    rate is about 2 % per quantity for windows 8-50 correlation times long, against the nominal
+    0.27 % (the z-scores have unit robust spread, but heavier tails than Student's t: the
+    error is itself fitted), under 1 % for 200.
 
     Parameters
     ----------
@@ -510,23 +557,28 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     delta = float(x[b:].mean() - x[:a].mean())
     mean = float(x.mean())
     rel = delta / abs(mean) if mean != 0 else nan
-    # the reference for the error: the window after its first part, less its linear trend
+    # the reference for the error: the window after its first part, less its quadratic trend,
+    # fitted with the blocking-curve expectation of a detrended stationary series
     r = x[a:]
-    tt = np.arange(r.size, dtype=float)
-    ref = block_average(r - np.polyval(np.polyfit(tt, r, 1), tt))
-    if ref.correlation is None or not ref.sem > 0:
+    tt = np.linspace(-1.0, 1.0, r.size)
+    r = r - np.polyval(np.polyfit(tt, r, DRIFT_DETREND), tt)
+    var_r = float(r.var(ddof=1))
+    if not var_r > 0 or not math.isfinite(var_r):
         exact = delta == 0.0
         return DriftTest(delta, 0.0, 0.0 if exact else math.inf, rel, 1.0 if exact else 0.0, exact)
-    sums = _pair_sums(ref.correlation, np.array([n, a, nb, b, n - a, b - a]), n)
+    ls, bs, s2, _ = _blocking_levels(r)
+    sem_ref, _, corr = _model_sem(r, ls, bs, s2, integrated_time(r), detrended=DRIFT_DETREND)
+    n_eff = var_r / sem_ref**2
+    sums = _pair_sums(corr, np.array([n, a, nb, b, n - a, b - a]), n)
     s_n, s_a, s_b, s_nb, s_na, s_ba = sums
-    sig2 = ref.sem**2 * (n - a) ** 2 / s_na  # the model scaled to the reference's error
+    sig2 = sem_ref**2 * (n - a) ** 2 / s_na  # the model's variance (sem_ref of the reference)
     cov = 0.5 * (s_n - s_nb - s_na + s_ba)
     var = sig2 * (s_a / a**2 + s_b / nb**2 - 2.0 * cov / (a * nb))
     err = math.sqrt(max(var, 0.0))
     z = delta / err if err > 0 else (0.0 if delta == 0 else math.copysign(math.inf, delta))
     from scipy.stats import t as student_t
 
-    dof = max(float(ref.n_eff) - 1.0, 1.0)
+    dof = max(float(n_eff) - 1.0, 1.0)
     z_crit = float(student_t.ppf(1.0 - 0.5 * alpha, dof))
     pval = float(2.0 * student_t.sf(abs(z), dof))
     return DriftTest(delta, err, float(z), rel, pval, bool(abs(z) <= z_crit), dof, z_crit)
@@ -623,7 +675,8 @@ class WindowChoice:
 
 
 def choose_window(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.ndarray, *,
-                  transient_strain: float, transient: str = "fixed") -> WindowChoice:
+                  transient_strain: float, transient: str = "fixed",
+                  test: bool = True) -> WindowChoice:
     """Averaging window of a run: after a minimum transient, and with ``"auto"`` after the
     MSER truncation point when the window drifts.
 
@@ -644,6 +697,9 @@ def choose_window(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.nda
         Minimum transient: strain discarded in any case.
     transient : {"fixed", "auto"}
         Window rule.
+    test : bool
+        Run :func:`drift_test` (always with ``"auto"``); without, the drift fields are
+        untested (``stationary`` None) -- the stop rule of a fixed window needs only the errors.
 
     Returns
     -------
@@ -662,19 +718,24 @@ def choose_window(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.nda
     idx = np.flatnonzero(strain >= transient_strain - 1e-12)
     start = int(idx[0]) if idx.size else strain.size - 1
 
-    def test(i0: int) -> tuple[BlockAverage, BlockAverage, DriftTest, DriftTest]:
+    untested = DriftTest(math.nan, math.nan, math.nan, math.nan, math.nan, None)
+    run_test = test or transient == "auto"
+
+    def test_at(i0: int) -> tuple[BlockAverage, BlockAverage, DriftTest, DriftTest]:
         bp = block_average(p[i0:])
         bt = block_average(tau[i0:])
+        if not run_test:
+            return bp, bt, untested, untested
         return bp, bt, drift_test(p[i0:]), drift_test(tau[i0:])
 
-    bp, bt, dp, dt = test(start)
+    bp, bt, dp, dt = test_at(start)
     truncated = False
     if transient == "auto" and (dp.stationary is False or dt.stationary is False):
         cut = max(mser_truncation(p[start:]), mser_truncation(tau[start:]))
         if cut > 0:
             start += cut
             truncated = True
-            bp, bt, dp, dt = test(start)
+            bp, bt, dp, dt = test_at(start)
     t_strain = float(strain[start - 1]) if truncated else float(max(transient_strain, 0.0))
     return WindowChoice(start, t_strain, bp, bt, dp, dt, truncated)
 
@@ -711,7 +772,7 @@ def stop_check(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.ndarra
     ``reason`` ``"target_rel_err"`` or ``"stationary"`` (empty when not stopping).
     """
     w = choose_window(strain, pressure, shear_stress, transient_strain=transient_strain,
-                      transient=transient)
+                      transient=transient, test=transient == "auto")
     err_ok = target_rel_err is None or w.rel_err < target_rel_err
     stat_ok = transient != "auto" or w.stationary is not False
     if err_ok and stat_ok:
