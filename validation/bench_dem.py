@@ -123,6 +123,27 @@ def _copy_state(sc, src):
     return st
 
 
+def _pair_loop(state, prm, dt, update_hist=True, do_acc=False, nl=None):
+    """A callable that runs the pair loop of the time loop alone (``_kernels._pair_forces``,
+    with its scratch arrays and the row of every pair prepared once, as ``run_steps`` holds
+    them) on the frozen ``state``, or on the list ``nl = (nl_start, nl_j, hist)``; forces and
+    torques go to throw-away arrays."""
+    from cohesive_rheology.dem import _kernels as K
+
+    start, nl_j, hist = (state.nl_start, state.nl_j, state.hist) if nl is None else nl
+    f = np.zeros_like(state.force)
+    t = np.zeros_like(state.torque)
+    a = np.zeros(K.N_ACC)
+    fb, ib = K.pair_scratch()
+    pi = np.empty(max(int(start[-1]), 1), np.int64)
+    K.pair_rows(start, state.n, pi)
+
+    def go():
+        K._pair_forces(state.pos, state.vel, state.omega, start, nl_j, hist, state.L,
+                       state.sf[1], state.gdot, prm, dt, update_hist, f, t, a, do_acc, fb, ib, pi)
+    return go
+
+
 def _builtin_steps_rate(sc, make, steps: int, repeats: int) -> tuple[float, float]:
     """Best-of particle-steps per CPU second of the built-in time loop (``advance``) over
     ``steps`` steps from the state ``make()`` returns, and the coordination number at the end."""
@@ -188,21 +209,17 @@ def same_configuration(sc_vdw, sc_none, pos0, st_sheared, steps: int, repeats: i
 def _force_loop_on_off(sc_vdw, sc_none, st) -> dict:
     """Force loop alone on the frozen configuration ``st`` (vdW scene): vdW on with its pair
     list, vdW off on the same list (the force arithmetic) and off with the contact-only list."""
-    from cohesive_rheology.dem import _kernels as K
     from cohesive_rheology.dem.engine import kernel_params
 
     def t_forces(state, prm, reps=200):
-        f = np.zeros_like(state.force)
-        t = np.zeros_like(state.torque)
-        acc = np.zeros(K.N_ACC)
+        """CPU time of the pair loop alone (as the time loop runs it), best of 5."""
+        go = _pair_loop(state, prm, sc_vdw.dt)
         h0 = state.hist.copy()
         best = 1e30
         for _ in range(5):
             t0 = time.process_time()
             for _ in range(reps):
-                K.compute_forces(state.pos, state.vel, state.omega, state.nl_start, state.nl_j,
-                                 state.hist, state.L, state.sf[1], state.gdot, prm, sc_vdw.dt,
-                                 True, f, t, acc, False)
+                go()
             best = min(best, (time.process_time() - t0) / reps)
         state.hist[:] = h0
         return best
@@ -432,16 +449,10 @@ def profile(steps: int) -> list[dict]:
             box["rebuilds"] = s.rebuilds - st.rebuilds
 
         # force loop on the frozen configuration: full, without history update, vdW off
-        f = np.zeros_like(st.force)
-        t = np.zeros_like(st.torque)
-        a = np.zeros(K.N_ACC)
         h0 = st.hist.copy()
 
         def forces(p, upd, do_acc):
-            def go():
-                K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L,
-                                 st.sf[1], st.gdot, p, sc.dt, upd, f, t, a, do_acc)
-            return go
+            return _pair_loop(st, p, sc.dt, upd, do_acc)
 
         prm_off = prm.copy()
         prm_off[K.P_COH] = K.COH_NONE
@@ -479,25 +490,10 @@ def profile(steps: int) -> list[dict]:
         pair_kinds(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2, kinds)
         kind_lists = {kd: sublist(st, kinds, kd) for kd in range(3)}
 
-        def forces_kind(kd):
-            ks, kj, kh = kind_lists[kd]
-
-            def go():  # (the springs of these copies may grow: the Coulomb limit caps them)
-                K.compute_forces(st.pos, st.vel, st.omega, ks, kj, kh, st.L, st.sf[1], st.gdot,
-                                 prm, sc.dt, True, f, t, a, False)
-            return go
-
-        # the fixed cost of a compute_forces call from Python (argument checks, zeroing of
-        # the N forces and torques, scratch arrays), which the time loop does not pay: the
-        # force loop on an empty list, subtracted from the force-loop timings below
-        empty_list = np.zeros(n + 1, np.int64)
-
-        def forces_empty():
-            K.compute_forces(st.pos, st.vel, st.omega, empty_list, st.nl_j, st.hist, st.L,
-                             st.sf[1], st.gdot, prm, sc.dt, True, f, t, a, False)
+        def forces_kind(kd):  # (the springs of these copies may grow: the Coulomb limit caps them)
+            return _pair_loop(st, prm, sc.dt, nl=kind_lists[kd])
 
         parts = {
-            "f_empty": (forces_empty, 100, 1),
             "k0": (forces_kind(0), 100, 1), "k1": (forces_kind(1), 100, 1),
             "k2": (forces_kind(2), 100, 1),
             "step": (whole, 1, nstep), "f": (forces(prm, True, False), 100, 1),
@@ -516,8 +512,6 @@ def profile(steps: int) -> list[dict]:
                     fn()
                 tb[k] = min(tb[k], (time.process_time() - t0) / reps / per)
         st.hist[:] = h0
-        for k in ("k0", "k1", "k2", "f", "fa", "fr", "foff"):
-            tb[k] -= tb["f_empty"]
         every = nstep / max(box["rebuilds"], 1)
         t_step, t_f, t_fa, t_fr, t_foff = tb["step"], tb["f"], tb["fa"], tb["fr"], tb["foff"]
         t_tr, t_b, t_b0, t_int, t_s = tb["tr"], tb["b"], tb["b0"], tb["int"], tb["s"]
@@ -531,7 +525,7 @@ def profile(steps: int) -> list[dict]:
             vdw_force_us=(t_f - t_foff) * us, build_us=t_b * us,
             build_history_carry_us=(t_b - t_b0) * us, build_per_step_us=t_b / every * us,
             integration_us=t_int * us, sampling_per_step_us=t_s / sample_every * us,
-            sample_every=sample_every, force_call_overhead_us=tb["f_empty"] * us,
+            sample_every=sample_every,
         )
         for kd, name in enumerate(("contact", "vdw_only", "skin")):
             npk = int(kind_lists[kd][0][-1])
@@ -545,7 +539,7 @@ def profile(steps: int) -> list[dict]:
         pct = lambda x: f"{x / row['step_us'] * 100:5.1f} %"  # noqa: E731
         print(f"  time step, all included        {row['step_us']:7.1f} us  ({n / t_step:.3g} particle-steps/s)")
         print(f"  force loop                     {row['force_loop_us']:7.1f} us  {pct(row['force_loop_us'])}"
-              f"  (net of the {row['force_call_overhead_us']:.1f} us of a compute_forces call on an empty list)")
+              "  (the pair loop alone, as the time loop runs it)")
         print(f"    traversal (min image + r^2)  {row['traversal_us']:7.1f} us  (all listed pairs)")
         print(f"    contact + cohesion physics   {row['force_loop_us'] - row['traversal_us']:7.1f} us  "
               f"({(row['force_loop_us'] - row['traversal_us']) / max(nc, 1) * 1e3:.1f} ns per contact incl. vdW pairs)")
