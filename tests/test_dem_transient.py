@@ -10,6 +10,7 @@ far from steady state, which must be flagged.
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -177,7 +178,7 @@ def test_check_schedule_per_sample_and_per_chunk():
     # check within c samples, and every chunk check has a per-sample check in its chunk
     for c in (7, 20, 64):
         ns = list(range(1, 20001, c))
-        chunk_due = [b for a, b in zip(ns[:-1], ns[1:]) if check_due(b, a)]
+        chunk_due = [b for a, b in itertools.pairwise(ns) if check_due(b, a)]
         assert len(chunk_due) <= len(due)
         for b in chunk_due:
             assert any(b - c < n <= b for n in due)
@@ -236,12 +237,12 @@ def test_dem_fixed_transient_is_unchanged_by_the_test():
 
 # ----------------------------------------------------------------------------- LAMMPS driver
 def _lammps_ok() -> bool:
-    try:
-        from cohesive_rheology.dem import _lammps_lib as lib
+    from cohesive_rheology.dem import _lammps_lib as lib
 
+    try:
         lib.load_lammps()
         return True
-    except Exception:  # pragma: no cover - depends on the environment
+    except lib.LammpsMissingError:  # pragma: no cover - depends on the environment
         return False
 
 

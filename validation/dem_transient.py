@@ -53,14 +53,13 @@ from cohesive_rheology.dem.result import (
     choose_window,
     code_version,
     drift_test,
-    mser_truncation,
     result_from_samples,
     stop_check,
 )
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from dem_error_bars import SERIES, load_cache  # noqa: E402  (the cache reader of that script)
+from dem_error_bars import SERIES, load_cache
 
 OUT = ROOT / "data" / "dem_transient.json"
 PARTIAL = ROOT / "data" / "dem_transient.partial.json"

@@ -21,8 +21,14 @@ import numpy as np
 
 from . import _kernels as K
 from . import observables as obs
-from .result import (TRANSIENT_MODES, ShearResult, check_due, code_version, result_from_samples,
-                     stop_check)
+from .result import (
+    TRANSIENT_MODES,
+    ShearResult,
+    check_due,
+    code_version,
+    result_from_samples,
+    stop_check,
+)
 from .scene import Scene
 
 __all__ = [

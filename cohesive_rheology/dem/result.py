@@ -20,35 +20,36 @@ from __future__ import annotations
 import dataclasses
 import math
 import subprocess
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
 from .scene import Scene
 
 __all__ = [
-    "BlockAverage",
-    "block_average",
-    "DriftTest",
-    "drift_test",
-    "mser_truncation",
-    "WindowChoice",
-    "choose_window",
-    "check_due",
-    "stop_check",
     "DRIFT_ALPHA",
-    "TRANSIENT_MODES",
-    "integrated_time",
-    "ratio_average",
-    "homogeneity",
-    "ShearResult",
-    "result_from_samples",
-    "code_version",
-    "HOMOGENEITY_VELOCITY_TOL",
     "HOMOGENEITY_PHI_TOL",
+    "HOMOGENEITY_VELOCITY_TOL",
     "SAMPLE_KEYS",
+    "TRANSIENT_MODES",
+    "BlockAverage",
+    "DriftTest",
+    "ShearResult",
+    "WindowChoice",
+    "block_average",
+    "check_due",
+    "choose_window",
+    "code_version",
+    "drift_test",
+    "homogeneity",
+    "integrated_time",
+    "mser_truncation",
+    "ratio_average",
+    "result_from_samples",
+    "stop_check",
 ]
 
 #: Appendix A verdict: the run is inhomogeneous when, in any averaging window, the rms deviation
@@ -551,8 +552,8 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     nan = math.nan
     if n < 16:
         return DriftTest(nan, nan, nan, nan, nan, None)
-    a = max(1, int(round(first * n)))
-    nb = max(1, int(round(last * n)))
+    a = max(1, round(first * n))
+    nb = max(1, round(last * n))
     b = n - nb
     if b < a:
         b = a
