@@ -13,6 +13,8 @@ settings).  Build it in Python (:func:`grid`, :class:`Sweep`) or from a TOML fil
     average_strain = 2.0
     target_rel_err = 0.03                      # run on until p and tau are this precise ...
     max_strain = 20.0                          # ... but no further than this
+    transient = "auto"                         # optional (default "fixed"): a drifting window
+                                               # is moved/extended, not left "nonstationary"
 
     [scene]                                    # Scene defaults of every point
     mu = 0.1
@@ -78,6 +80,7 @@ from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
 from .dem import ENGINES, Scene
+from .dem.result import TRANSIENT_MODES
 
 __all__ = [
     "SweepPoint",
@@ -100,7 +103,7 @@ __all__ = [
 BLOWUP_OVERLAP = 0.5
 
 #: Run settings a point may carry (the rest of its keys are Scene fields).
-RUN_KEYS = ("strain", "average_strain", "target_rel_err", "max_strain", "engine")
+RUN_KEYS = ("strain", "average_strain", "target_rel_err", "max_strain", "engine", "transient")
 
 PROVENANCE_COLUMNS = (
     "key", "sweep", "status", "failure", "engine", "code_version", "seed", "n_particles",
@@ -127,6 +130,10 @@ class SweepPoint:
         Upper bound with ``target_rel_err``.
     engine : {"builtin", "lammps"}
         DEM engine.
+    transient : {"fixed", "auto"}
+        As in :func:`cohesive_rheology.dem.run`: ``"auto"`` moves the start of a drifting
+        averaging window (MSER-5) and runs on up to ``max_strain`` until the window passes the
+        drift test, instead of recording the run as ``nonstationary``.
     """
 
     scene: Scene
@@ -135,6 +142,7 @@ class SweepPoint:
     target_rel_err: float | None = None
     max_strain: float | None = None
     engine: str = "builtin"
+    transient: str = "fixed"
 
     def __post_init__(self) -> None:
         if not isinstance(self.scene, Scene):
@@ -148,6 +156,8 @@ class SweepPoint:
             raise ValueError(f"target_rel_err must be > 0 or None, got {self.target_rel_err}")
         if self.max_strain is not None and self.max_strain < self.strain:
             raise ValueError(f"max_strain ({self.max_strain}) must be >= strain ({self.strain})")
+        if self.transient not in TRANSIENT_MODES:
+            raise ValueError(f"transient must be one of {TRANSIENT_MODES}, got {self.transient!r}")
 
     @property
     def key(self) -> str:
@@ -155,6 +165,8 @@ class SweepPoint:
         d = {"scene": self.scene.to_dict(), "engine": self.engine, "strain": self.strain,
              "average_strain": self.average_strain, "target_rel_err": self.target_rel_err,
              "max_strain": self.max_strain}
+        if self.transient != "fixed":  # keys of the fixed-transient runs already on disk unchanged
+            d["transient"] = self.transient
         return hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:16]
 
     def label(self) -> str:
@@ -333,7 +345,8 @@ def default_runner(point: SweepPoint, checkpoint: Path | None, **kw: Any):
     """Run one point with :func:`cohesive_rheology.dem.run` (quiet, checkpointed)."""
     from .dem import run
 
-    opts: dict[str, Any] = dict(progress=False, **kw)
+    opts: dict[str, Any] = dict(progress=False, transient=point.transient)
+    opts.update(kw)
     if point.engine == "builtin" and checkpoint is not None:
         opts.update(checkpoint=checkpoint, resume=True)
     return run(point.scene, strain=point.strain, average_strain=point.average_strain,

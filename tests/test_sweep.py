@@ -270,3 +270,43 @@ def test_lammps_engine_end_to_end(tmp_path):
     assert row["wall_time"] > 0 and str(row["code_version"])
     again = sw.run_sweep(s, workers=0, progress=False)
     assert (again.skipped, again.ran) == (1, 0)
+
+
+def test_transient_run_setting(tmp_path, monkeypatch):
+    """``transient`` is a run setting: validated, in the key only when not "fixed" (the keys of
+    the committed fixed-transient runs stay what they were), and passed on to dem.run."""
+    path = tmp_path / "s.toml"
+    path.write_text(textwrap.dedent("""
+        [run]
+        strain = 3.0
+        average_strain = 1.5
+        transient = "auto"
+        max_strain = 9.0
+        [[grid]]
+        phi = 0.55
+        gamma_hat = 1e-2
+        [[points]]
+        phi = 0.58
+        gamma_hat = 1e-2
+        transient = "fixed"
+        """))
+    s = sw.load_sweep(path)
+    auto, fixed = s.points
+    assert auto.transient == "auto" and fixed.transient == "fixed"
+    same = sw.SweepPoint(auto.scene, strain=3.0, average_strain=1.5, max_strain=9.0)
+    assert same.transient == "fixed" and same.key != auto.key
+    with pytest.raises(ValueError, match="transient"):
+        sw.SweepPoint(auto.scene, transient="sometimes")
+    # every committed run of the inertial campaign keeps its key
+    root = Path(__file__).resolve().parents[1]
+    committed = sw.load_sweep(root / "data" / "dem" / "inertial-mu0.1.toml")
+    done = set(sw.read_results(root / "data" / "dem" / "inertial-mu0.1.csv")["key"])
+    assert {p.key for p in committed.points} <= done
+    # the default runner hands the setting to dem.run (a keyword run_sweep's runner_kw overrides)
+    import cohesive_rheology.dem as dem
+
+    seen = []
+    monkeypatch.setattr(dem, "run", lambda scene, **kw: seen.append(kw))
+    sw.default_runner(auto, None)
+    sw.default_runner(auto, None, transient="fixed")
+    assert [k["transient"] for k in seen] == ["auto", "fixed"]
