@@ -15,7 +15,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .result import BlockAverage, ShearResult, block_average, ratio_average, result_from_samples
+from .result import (BlockAverage, ShearResult, block_average, choose_window, drift_test, ratio_average,
+                     result_from_samples)
 from .replicas import PooledResult, pool_replicas
 from .scene import Scene, check_run_lengths
 
@@ -27,6 +28,8 @@ __all__ = [
     "ratio_average",
     "result_from_samples",
     "BlockAverage",
+    "drift_test",
+    "choose_window",
     "pool_replicas",
     "PooledResult",
     "ENGINES",
