@@ -522,9 +522,8 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
     return reg, out_p, out_e
 
 
-#: Scene columns that must agree for runs to be pooled (every Scene field but the seed) and
-#: the engine.
 def _scene_columns() -> tuple[str, ...]:
+    """Scene columns that must agree for runs to be pooled: every Scene field but the seed."""
     from .dem import Scene
 
     return tuple(f.name for f in dataclasses.fields(Scene) if f.name != "seed")
@@ -558,7 +557,9 @@ def _row_stress(row: Mapping[str, Any], suffix: str = "") -> np.ndarray:
 
 
 def _as_replica(row: Mapping[str, Any]):
-    """A ShearResult-like record of one sweep row, for :func:`pool_replicas`."""
+    """A ShearResult-like record of one sweep row (:meth:`ShearResult.to_row` columns), for
+    :func:`pool_replicas`; ``homogeneous`` is False where the row says so (bool or its CSV
+    text, as :func:`good_points` reads it), else None, so ``on_bad`` keeps banded runs out."""
     from types import SimpleNamespace
 
     def f(k):
@@ -570,11 +571,24 @@ def _as_replica(row: Mapping[str, Any]):
 
     return SimpleNamespace(
         scene=_row_scene(row), engine=str(row.get("engine", "")),
-        code_version=str(row.get("code_version", "")), homogeneous=None,
+        code_version=str(row.get("code_version", "")),
+        homogeneous=(False if str(row.get("homogeneous")).lower() in ("false", "0", "0.0")
+                     else None),
         **{k: f(k) for k in ("pressure", "pressure_err", "shear_stress", "shear_stress_err",
                              "stress_ratio", "stress_ratio_err", "coordination",
                              "coordination_err")},
         stress=_row_stress(row), stress_err=_row_stress(row, "_err"))
+
+
+def _single_run_columns(d) -> None:
+    """Add, in place, the replica columns of rows that stand for one run each: n_replicas 1,
+    seeds and pooled_index their own, the run's errors as ``*_err_run``."""
+    d["n_replicas"] = 1
+    d["seeds"] = d["seed"].astype(int).astype(str) if "seed" in d else ""
+    d["pooled_index"] = [str(i) for i in d.index]
+    d["pressure_err_run"] = d["pressure_err"].astype(float)
+    d["stress_ratio_err_run"] = (d["stress_ratio_err"].astype(float) if "stress_ratio_err" in d
+                                 else np.nan)
 
 
 def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=None):
@@ -602,7 +616,7 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
     pandas.DataFrame
         Columns added: ``n_replicas``, ``seeds`` ("1,2,3"), ``pooled_index`` (the index labels
         of the merged rows, "i;j;k"), ``pressure_err_run``, ``stress_ratio_err_run`` (the runs'
-        own rms error / sqrt(M) for pooled rows), ``pressure_scatter_err``.
+        own rms error / sqrt(M) for pooled rows).
 
     Raises
     ------
@@ -625,13 +639,7 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
     if sp.shape != (n,) or se.shape != (n,):
         raise ValueError(f"s_p and s_eta need one value per row ({n})")
     d["_s_p"], d["_s_eta"] = sp, se
-    d["n_replicas"] = 1
-    d["seeds"] = d["seed"].astype(int).astype(str) if "seed" in d else ""
-    d["pooled_index"] = [str(i) for i in d.index]
-    d["pressure_err_run"] = d["pressure_err"].astype(float)
-    d["stress_ratio_err_run"] = (d["stress_ratio_err"].astype(float) if "stress_ratio_err" in d
-                                 else np.nan)
-    d["pressure_scatter_err"] = np.nan
+    _single_run_columns(d)
     cols = [c for c in _scene_columns() if c in d] + (["engine"] if "engine" in d else [])
     if not n or "seed" not in d:
         return d.drop(columns=["_s_p", "_s_eta"])
@@ -669,7 +677,6 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
             if m < min_scatter_replicas:
                 model = math.sqrt(pq.within_err ** 2 + (s_rel * pq.mean) ** 2) / math.sqrt(m)
                 row[q + "_err"] = max(pq.sem, model)
-        row["pressure_scatter_err"] = pooled.pressure.sem
         for i, a in enumerate("xyz"):
             for j, b in enumerate("xyz"):
                 if i <= j and f"sigma_{a}{b}" in row:
@@ -734,12 +741,7 @@ def replica_errors(df, ref: ParameterSet, *, pool_seeds: bool = True,
         take = [pos[i] for i in d.index]
         reg, sp, se = reg[take], sp[take], se[take]
     else:
-        d["n_replicas"] = 1
-        d["seeds"] = d["seed"].astype(int).astype(str) if "seed" in d else ""
-        d["pooled_index"] = [str(i) for i in d.index]
-        d["pressure_err_run"] = d["pressure_err"].astype(float)
-        d["stress_ratio_err_run"] = (d["stress_ratio_err"].astype(float)
-                                     if "stress_ratio_err" in d else np.nan)
+        _single_run_columns(d)
     d["seed_regime"] = reg
     d["seed_rel_p"] = sp
     d["seed_rel_eta"] = se
