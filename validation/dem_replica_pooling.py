@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from cohesive_rheology.calibration import _as_replica
 from cohesive_rheology.dem import Scene
 from cohesive_rheology.dem.replicas import pool_replicas, pool_values
 from cohesive_rheology.dem.result import code_version, result_from_samples
@@ -117,6 +118,21 @@ def rebuild(rec: dict):
                                {"strain": rec["strain"], "stress": rec["stress"]},
                                average_strain=rec["average_strain"], steps=rec["steps"],
                                wall_time=rec["wall_time"], engine=rec.get("engine", "builtin"))
+
+
+def all_replica_stats(pooled) -> dict[str, dict]:
+    """Per quantity of :data:`QUANTITIES`: the pooled statistics of all M replicas, the
+    chi-square p-value of the runs' own errors being complete (``p_single_honest``) and the
+    standard error of ``excess_rel`` (nan for an unresolved excess)."""
+    m = pooled.n_replicas
+    out = {}
+    for q in QUANTITIES:
+        pq = pooled[q]
+        chi = (m - 1) * pq.ratio**2
+        out[q] = {**pq.to_dict(), "p_single_honest": float(stats.chi2.sf(chi, m - 1)),
+                  "excess_rel_err": (pq.excess_var_err / (2 * pq.excess * abs(pq.mean))
+                                     if pq.excess > 0 else math.nan)}
+    return out
 
 
 def group_statistics(results: list, groups: list[list[int]], q: str) -> dict:
@@ -191,14 +207,8 @@ def analyse_state(state: str, rng: np.random.Generator) -> dict:
         "groups": {},
         "partitions": {},
     }
+    out["all_replicas"] = all_replica_stats(allp)
     m = allp.n_replicas
-    for q in QUANTITIES:
-        pq = allp[q]
-        chi = (m - 1) * pq.ratio**2
-        out["all_replicas"][q] = {**pq.to_dict(),
-                                  "p_single_honest": float(stats.chi2.sf(chi, m - 1)),
-                                  "excess_rel_err": (pq.excess_var_err / (2 * pq.excess * abs(pq.mean))
-                                                     if pq.excess > 0 else math.nan)}
     for g in GROUPINGS:
         k = m // g
         groups = [list(range(j * g, (j + 1) * g)) for j in range(k)]
@@ -351,26 +361,6 @@ SEED_TABLE = ROOT / "cohesive_rheology" / "data" / "seed_scatter.csv"
 TABLE_QUANTITIES = ("pressure", "shear_stress", "stress_ratio")
 
 
-class _Replica:
-    """ShearResult-like record of one cached replica (the values the engine reported)."""
-
-    def __init__(self, rec: dict):
-        self.scene = Scene.from_dict(rec["scene"])
-        self.engine = rec["engine"]
-        self.code_version = rec["code_version"]
-        self.homogeneous = rec["homogeneous"]
-        row = rec["row"]
-        for q in ("pressure", "shear_stress", "stress_ratio", "coordination"):
-            setattr(self, q, float(row[q]))
-            setattr(self, q + "_err", float(row[q + "_err"]))
-        st, se = np.full((3, 3), np.nan), np.full((3, 3), np.nan)
-        for i, a in enumerate("xyz"):
-            for j, b in enumerate("xyz"):
-                k = f"sigma_{a}{b}" if i <= j else f"sigma_{b}{a}"
-                st[i, j], se[i, j] = float(row[k]), float(row[k + "_err"])
-        self.stress, self.stress_err = st, se
-
-
 def analyse_new_state(state: str, cache: dict[str, dict]) -> dict | None:
     """Pool the cached replicas of a new state (inhomogeneous ones kept out)."""
     want = NEW_STATES[state]
@@ -382,8 +372,7 @@ def analyse_new_state(state: str, cache: dict[str, dict]) -> dict | None:
     import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        pooled = pool_replicas([_Replica(r) for r in recs], on_bad="exclude")
-    m = pooled.n_replicas
+        pooled = pool_replicas([_as_replica(r["row"]) for r in recs], on_bad="exclude")
     out: dict = {
         "seeds": list(pooled.seeds), "excluded": [list(x) for x in pooled.excluded],
         "scene": {k: v for k, v in want.to_dict().items() if k != "seed"},
@@ -395,15 +384,8 @@ def analyse_new_state(state: str, cache: dict[str, dict]) -> dict | None:
         "wall_time_s": float(sum(r["wall_time_this_call"] for r in recs)),
         "code_version_runs": sorted({r["code_version"] for r in recs}),
         "package_path_runs": sorted({r["package_path"] for r in recs}),
-        "all_replicas": {},
+        "all_replicas": all_replica_stats(pooled),
     }
-    for q in QUANTITIES:
-        pq = pooled[q]
-        chi = (m - 1) * pq.ratio**2
-        out["all_replicas"][q] = {**pq.to_dict(),
-                                  "p_single_honest": float(stats.chi2.sf(chi, m - 1)),
-                                  "excess_rel_err": (pq.excess_var_err / (2 * pq.excess * abs(pq.mean))
-                                                     if pq.excess > 0 else math.nan)}
     return out
 
 
@@ -418,8 +400,7 @@ def _rel_sd_err(a: dict) -> float:
 def _v0_errors(strain: np.ndarray, six: np.ndarray, window: float) -> dict[str, tuple]:
     """(mean, error) of p, tau and eta of the last ``window`` strain with the estimator the
     campaign's runs used (before commit b433889: ``dem_error_bars.block_average_v0``)."""
-    sys.path.insert(0, str(ROOT / "validation"))
-    from dem_error_bars import block_average_v0
+    from dem_error_bars import block_average_v0  # validation/ is on sys.path (v0_states)
 
     sel = strain >= strain[-1] - window - 1e-12
     p = six[sel, :3].mean(axis=1)
@@ -437,8 +418,10 @@ def v0_states(cache: dict[str, dict]) -> dict[str, dict]:
     2; seeds 1-24 and 101-124) and the new states' replicas, their errors re-estimated from the
     cached series.  What a run of the existing data/dem/*.csv (all run before b433889) misses:
     the estimator's deficit at short windows and the seed-to-seed part together."""
+    if str(ROOT / "validation") not in sys.path:
+        sys.path.insert(0, str(ROOT / "validation"))
     out: dict[str, dict] = {}
-    groups: dict[str, list[tuple[dict, float]]] = {}
+    groups: dict[str, list[dict]] = {}
     with np.load(SERIES, allow_pickle=False) as z:
         index = json.loads(str(z["index"]))
         for key, rec in index.items():
@@ -447,19 +430,16 @@ def v0_states(cache: dict[str, dict]) -> dict[str, dict]:
                 continue
             tag = key.replace("/", "__")
             groups.setdefault(rec["state"], []).append(
-                (_v0_errors(np.asarray(z[tag + "__strain"], dtype=float),
-                            np.asarray(z[tag + "__stress"], dtype=float).reshape(-1, 6)
-                            if np.asarray(z[tag + "__stress"]).ndim == 2 else
-                            _six(np.asarray(z[tag + "__stress"], dtype=float)),
-                            float(rec.get("average_strain", 2.0))), rec.get("strain_target", 4.0)))
+                _v0_errors(np.asarray(z[tag + "__strain"], dtype=float), _six(z[tag + "__stress"]),
+                           float(rec.get("average_strain", 2.0))))
     for state, recs in cache_groups(cache).items():
-        groups[state] = [(_v0_errors(r["strain"], r["stress"], r["average_strain_run"]), None)
+        groups[state] = [_v0_errors(r["strain"], r["stress"], r["average_strain_run"])
                          for r in recs]
     for state, items in groups.items():
         res: dict = {"n": len(items), "all_replicas": {}}
         for q in TABLE_QUANTITIES:
-            vals = [it[0][q][0] for it in items]
-            errs = [it[0][q][1] for it in items]
+            vals = [it[q][0] for it in items]
+            errs = [it[q][1] for it in items]
             res["all_replicas"][q] = pool_values(q, vals, errs).to_dict()
         out[state] = res
     return out
@@ -476,6 +456,20 @@ def cache_groups(cache: dict[str, dict]) -> dict[str, list[dict]]:
     return out
 
 
+def _table_row(state: str, q: str, a: dict, sc: dict) -> dict:
+    """The keys and statistics of one seed-table row: state ``state``, quantity ``q``, its
+    pooled statistics ``a`` (:meth:`PooledQuantity.to_dict`), scene dict ``sc``."""
+    contact, cohesion, regime = STATE_REGIME[state]
+    return {"contact": contact, "cohesion": cohesion, "regime": regime, "quantity": q,
+            "rel_var": f"{a['excess_var_raw'] / a['mean'] ** 2:.4g}",
+            "rel_var_err": f"{a['excess_var_err'] / a['mean'] ** 2:.3g}",
+            "rel_sd": f"{a['excess_rel']:.4g}", "rel_sd_err": f"{_rel_sd_err(a):.3g}",
+            "ratio": f"{a['ratio']:.3f}", "ratio_err": f"{a['ratio_err']:.3f}",
+            "n_replicas": a["n_replicas"], "state": state, "phi": sc["phi"],
+            "gamma_hat": sc["gamma_hat"], "bond": sc["bond"], "mu": sc["mu"],
+            "n_particles": sc["n_particles"]}
+
+
 def write_seed_table(states: dict[str, dict], code_ver: str,
                      v0: dict[str, dict] | None = None) -> list[dict]:
     """cohesive_rheology/data/seed_scatter.csv: one row per measured state and quantity, plus
@@ -486,7 +480,6 @@ def write_seed_table(states: dict[str, dict], code_ver: str,
     for state, res in states.items():
         if state not in STATE_REGIME or res is None:
             continue
-        contact, cohesion, regime = STATE_REGIME[state]
         sc = res["scene"]
         if state in ("quasistatic", "inertial"):
             length = f"strain {res['strain']:g}, averages over the last {res['average_strain']:g}"
@@ -497,43 +490,22 @@ def write_seed_table(states: dict[str, dict], code_ver: str,
                       f"target_rel_err {RUN_SETTINGS['target_rel_err']:g}")
             src = "data/dem_replica_states_series.npz (validation/dem_replica_pooling.py --run)"
         for q in TABLE_QUANTITIES:
-            a = res["all_replicas"][q]
-            rows.append({
-                "contact": contact, "cohesion": cohesion, "regime": regime, "quantity": q,
-                "rel_var": f"{a['excess_var_raw'] / a['mean'] ** 2:.4g}",
-                "rel_var_err": f"{a['excess_var_err'] / a['mean'] ** 2:.3g}",
-                "rel_sd": f"{a['excess_rel']:.4g}", "rel_sd_err": f"{_rel_sd_err(a):.3g}",
-                "ratio": f"{a['ratio']:.3f}", "ratio_err": f"{a['ratio_err']:.3f}",
-                "n_replicas": a["n_replicas"], "state": state, "phi": sc["phi"],
-                "gamma_hat": sc["gamma_hat"], "bond": sc["bond"], "mu": sc["mu"],
-                "n_particles": sc["n_particles"], "run_length": length,
-                "status": "measured", "source": src, "code_version": code_ver,
-            })
-    for r in rows:
-        r["errors"] = "current"
+            rows.append({**_table_row(state, q, res["all_replicas"][q], sc),
+                         "run_length": length, "status": "measured", "source": src,
+                         "code_version": code_ver, "errors": "current"})
     for state, res in (v0 or {}).items():
-        contact, cohesion, regime = STATE_REGIME[state]
         sc = (states[state]["scene"] if state in states and states[state] is not None
               else NEW_STATES[state].to_dict())
         for q in TABLE_QUANTITIES:
-            a = res["all_replicas"][q]
-            rows.append({
-                "contact": contact, "cohesion": cohesion, "regime": regime, "quantity": q,
-                "rel_var": f"{a['excess_var_raw'] / a['mean'] ** 2:.4g}",
-                "rel_var_err": f"{a['excess_var_err'] / a['mean'] ** 2:.3g}",
-                "rel_sd": f"{a['excess_rel']:.4g}", "rel_sd_err": f"{_rel_sd_err(a):.3g}",
-                "ratio": f"{a['ratio']:.3f}", "ratio_err": f"{a['ratio_err']:.3f}",
-                "n_replicas": a["n_replicas"], "state": state, "phi": sc["phi"],
-                "gamma_hat": sc["gamma_hat"], "bond": sc["bond"], "mu": sc["mu"],
-                "n_particles": sc["n_particles"],
-                "run_length": ("strain 4, averages over the last 2 (dem_error_bars short runs)"
-                               if state in ("quasistatic", "inertial") else
-                               "campaign length (as the current rows)"),
-                "status": "measured", "errors": "v0",
-                "source": ("errors re-estimated from the cached series with the estimator "
-                           "before b433889 (validation/dem_error_bars.py block_average_v0)"),
-                "code_version": code_ver,
-            })
+            rows.append({**_table_row(state, q, res["all_replicas"][q], sc),
+                         "run_length": ("strain 4, averages over the last 2 (dem_error_bars "
+                                        "short runs)" if state in ("quasistatic", "inertial")
+                                        else "campaign length (as the current rows)"),
+                         "status": "measured",
+                         "source": ("errors re-estimated from the cached series with the "
+                                    "estimator before b433889 (validation/dem_error_bars.py "
+                                    "block_average_v0)"),
+                         "code_version": code_ver, "errors": "v0"})
     for r in [r for r in rows if r["state"] == "quasistatic"]:
         rows.append({**r, "regime": "intermediate",
                      "status": "assumed: equal to the quasistatic state (not measured)"})
