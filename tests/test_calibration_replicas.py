@@ -143,9 +143,44 @@ def test_measured_table_is_read_and_looked_up_by_regime():
     d["error_estimator"] = ["current", "v1"]
     with pytest.raises(ValueError, match="unknown values"):
         cal.seed_scatter(d, BASE)
-    # Hertz and Rognon points find their own rows or fall back to the Hookean ones
     reg, sp, se = cal.seed_scatter(frame([row(phi=0.59, bond=1e-3)]), BASE)
     assert reg[0] == "cohesive" and np.isfinite(sp[0]) and np.isfinite(se[0])
+
+
+def test_table_lookup_by_contact_and_cohesion_with_fallbacks():
+    """The documented lookup (seed_scatter): a row's own (contact, cohesion) entries, cohesion
+    "none" outside the cohesive regime, then the Hookean entries of the same cohesion, then
+    Hookean + vdW; the values are sqrt(max(mean rel_var, 0)) of the table's rows."""
+    t = cal.load_seed_scatter()
+
+    def want(contact, cohesion, regime, q):
+        r = t[(t.contact == contact) & (t.cohesion == cohesion) & (t.regime == regime)
+              & (t.quantity == q) & (t.errors == "current")]
+        assert len(r), (contact, cohesion, regime, q)
+        return math.sqrt(max(r["rel_var"].astype(float).mean(), 0.0))
+
+    cases = [  # (row, contact, cohesion, regime expected, table entry expected)
+        (row(phi=0.64), "hertz", "none", "quasistatic", ("hertz", "none")),        # its own
+        (row(phi=0.60, gamma_hat=1e-2), "hertz", "none", "intermediate",
+         ("hookean", "none")),                                       # no Hertz intermediate row
+        (row(phi=0.59, bond=1e-2), "hookean", "rognon", "cohesive", ("hookean", "rognon")),
+        (row(phi=0.59, bond=1e-3), "hertz", "vdw", "cohesive", ("hookean", "vdw")),  # no Hertz vdW
+        (row(phi=0.55, gamma_hat=1e-2, bond=1e-6), "hookean", "vdw", "inertial",
+         ("hookean", "none")),                                       # not cohesive: "none"
+    ]
+    d = frame([c[0] for c in cases])
+    d["contact"] = [c[1] for c in cases]
+    d["cohesion"] = [c[2] for c in cases]
+    reg, sp, se = cal.seed_scatter(d, BASE)
+    assert list(reg) == [c[3] for c in cases]
+    for i, (_, _, _, regime, (contact, cohesion)) in enumerate(cases):
+        assert sp[i] == pytest.approx(want(contact, cohesion, regime, "pressure")), i
+        assert se[i] == pytest.approx(want(contact, cohesion, regime, "stress_ratio")), i
+    # the own entries differ from the fallbacks, so the cases above tell them apart
+    assert want("hertz", "none", "quasistatic", "pressure") != pytest.approx(
+        want("hookean", "none", "quasistatic", "pressure"))
+    assert want("hookean", "rognon", "cohesive", "pressure") != pytest.approx(
+        want("hookean", "vdw", "cohesive", "pressure"))
 
 
 def test_bad_seed_error_inputs():
