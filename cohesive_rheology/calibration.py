@@ -621,8 +621,9 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
     Raises
     ------
     ValueError
-        Two rows of a group with the same seed (the same packing twice: not independent), or
-        a group that :func:`pool_replicas` refuses (the message names the rows).
+        Repeated index labels, two rows of a group with the same seed (the same packing
+        twice: not independent), or a group that :func:`pool_replicas` refuses (the message
+        names the rows).
     """
     import pandas as pd
 
@@ -632,6 +633,11 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
             or min_scatter_replicas < 2:
         raise ValueError(f"min_scatter_replicas must be an integer >= 2, got "
                          f"{min_scatter_replicas!r}")
+    if not df.index.is_unique:
+        dup = sorted(set(df.index[df.index.duplicated()]), key=str)[:5]
+        raise ValueError(f"pool_seed_replicas: the row labels must be unique (they name the "
+                         f"pooled rows), got repeated labels {dup}; pass "
+                         "df.reset_index(drop=True) (load_dataset's frames are unique)")
     d = df.copy()
     n = len(d)
     sp = np.zeros(n) if s_p is None else np.asarray(s_p, dtype=float)

@@ -69,6 +69,18 @@ def test_repeated_seed_in_a_group_is_refused():
         cal.replica_errors(frame(rows), BASE)
 
 
+def test_repeated_row_labels_are_refused():
+    """Row labels name the pooled rows (pooled_index); frames concatenated without
+    ignore_index repeat them, which used to end in a wrong 'repeated seed' message."""
+    rows = [row(seed=1), row(seed=2), row(seed=1, phi=0.63), row(seed=3)]
+    df = pd.concat([pd.DataFrame(rows[:2]), pd.DataFrame(rows[2:])])   # labels 0, 1, 0, 1
+    with pytest.raises(ValueError, match=r"row labels must be unique.*\[0, 1\]"):
+        cal.replica_errors(df, BASE, seed_error=None)
+    d = cal.replica_errors(df.reset_index(drop=True), BASE, seed_error=None,
+                           min_scatter_replicas=2)
+    assert sorted(d["seeds"]) == ["1", "1,2,3"]
+
+
 def test_pooling_can_be_switched_off():
     rows = [row(seed=s, p=p) for s, p in zip((1, 2, 3, 4), [0.0118, 0.0121, 0.0124, 0.0117])]
     d = cal.replica_errors(frame(rows), BASE, pool_seeds=False, seed_error=None)
