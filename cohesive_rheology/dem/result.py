@@ -103,10 +103,6 @@ class BlockAverage:
     method : str
         ``"blocking"`` (plateau of the blocking curve, long series) or ``"model"`` (fit of the
         expected blocking curve, short series), ``"naive"`` for fewer than 8 samples.
-    correlation : tuple of float or None
-        The correlation model fitted to the blocking curve, ``(T, beta, omega)`` of
-        ``rho(t) = exp(-(t/T)^beta) cos(omega t / T)`` with ``T`` in samples (None for
-        ``"naive"`` and constant series).  :func:`drift_test` uses it, scaled to ``sem``.
     """
 
     mean: float
@@ -116,7 +112,6 @@ class BlockAverage:
     n_eff: float
     converged: bool
     method: str = "blocking"
-    correlation: tuple[float, float, float] | None = None
 
     @property
     def rel_err(self) -> float:
@@ -361,13 +356,13 @@ def block_average(x: np.ndarray, *, oscillating: bool = False) -> BlockAverage:
     sem_block = float(sem_levels[level] * math.sqrt(bs[level] * ls[level] / n0))
     tau = integrated_time(x)
     sem_block = max(sem_block, math.sqrt(var0 * tau / n0))
-    sem, tau_model, corr = _model_sem(x, ls, bs, s2, tau, oscillating)
+    sem, tau_model, _ = _model_sem(x, ls, bs, s2, tau, oscillating)
     converged = converged and n0 >= 50 * max(tau, tau_model)
     if converged:  # long enough after all: the plateau, model-free
         sem = sem_block
     n_eff = var0 / sem**2 if sem > 0 else float(n0)
     return BlockAverage(mean, float(sem), n0, int(level), float(n_eff), bool(converged),
-                        "blocking" if converged else "model", corr)
+                        "blocking" if converged else "model")
 
 
 def integrated_time(x: np.ndarray, c: float = 5.0) -> float:
@@ -421,8 +416,7 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
     r = float(num.mean() / dm) if dm != 0 else math.nan
     lin = (block_average((num - r * den) / dm, oscillating=True) if dm != 0
            else block_average(num))
-    return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged, lin.method,
-                        lin.correlation)
+    return BlockAverage(r, lin.sem, lin.n_samples, lin.level, lin.n_eff, lin.converged, lin.method)
 
 
 # ---------------------------------------------------------------------------- stationarity
@@ -573,11 +567,11 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     ls, bs, s2, _ = _blocking_levels(r)
     sem_ref, _, corr = _model_sem(r, ls, bs, s2, integrated_time(r), detrended=DRIFT_DETREND)
     n_eff = var_r / sem_ref**2
-    sums = _pair_sums(corr, np.array([n, a, nb, b, n - a, b - a]), n)
-    s_n, s_a, s_b, s_nb, s_na, s_ba = sums
+    # s_m = S(m) for the lengths m named
+    s_n, s_a, s_nb, s_b, s_na, s_ba = _pair_sums(corr, np.array([n, a, nb, b, n - a, b - a]), n)
     sig2 = sem_ref**2 * (n - a) ** 2 / s_na  # the model's variance (sem_ref of the reference)
-    cov = 0.5 * (s_n - s_nb - s_na + s_ba)
-    var = sig2 * (s_a / a**2 + s_b / nb**2 - 2.0 * cov / (a * nb))
+    cov = 0.5 * (s_n - s_b - s_na + s_ba)
+    var = sig2 * (s_a / a**2 + s_nb / nb**2 - 2.0 * cov / (a * nb))
     err = math.sqrt(max(var, 0.0))
     z = delta / err if err > 0 else (0.0 if delta == 0 else math.copysign(math.inf, delta))
     from scipy.stats import t as student_t
