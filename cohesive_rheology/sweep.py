@@ -81,6 +81,7 @@ from typing import Any, Callable, Mapping, Sequence
 
 from .dem import ENGINES, Scene
 from .dem.result import TRANSIENT_MODES
+from .dem.scene import _check_int
 
 __all__ = [
     "SweepPoint",
@@ -192,9 +193,11 @@ def _point_from_mapping(d: Mapping[str, Any], defaults_run: Mapping[str, Any],
 
 
 def _check_replicas(n: Any, where: str) -> int:
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ValueError(f"{where}: replicas must be an integer >= 1 (independent seeds per "
-                         f"point), got {n!r}")
+    """``n`` as a Python int >= 1 (numpy integers accepted, as Scene's integer fields)."""
+    what = "an integer >= 1 (independent seeds per point)"
+    n = _check_int(f"{where}: replicas", n, what)
+    if n < 1:
+        raise ValueError(f"{where}: replicas must be {what}, got {n!r}")
     return n
 
 

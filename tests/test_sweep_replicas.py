@@ -81,3 +81,7 @@ def test_replicate_python_api():
     assert [(p.scene.phi, p.scene.seed) for p in pts] == [
         (0.58, 1), (0.58, 2), (0.58, 3), (0.6, 1), (0.6, 2), (0.6, 3)]
     assert replicate(pts, 1) == pts
+    # a numpy integer count is an integer (as for Scene.n_particles / seed)
+    import numpy as np
+
+    assert replicate(pts[:1], np.int64(2)) == replicate(pts[:1], 2)
