@@ -154,6 +154,21 @@ def test_stationary_series_keeps_the_fixed_window_under_auto():
     assert short.stationary is None
 
 
+def test_a_non_finite_window_is_untested_not_a_drift():
+    # a nan sample is no evidence of a drift: no verdict (it used to give z = inf, p-value 0,
+    # stationary False); and an untestable tau does not hide a drifting p
+    rng = np.random.default_rng(4)
+    x = 1.0 + 0.05 * ar1(400, 10.0, rng)
+    x[200] = np.nan
+    t = drift_test(x)
+    assert t.stationary is None and math.isnan(t.z) and math.isnan(t.p_value)
+    s = np.arange(400) * 0.01
+    ramp = 1.0 + 0.5 * np.arange(400) / 400 + 0.01 * ar1(400, 10.0, rng)
+    w = choose_window(s, ramp, x, transient_strain=0.0)
+    assert w.drift_pressure.stationary is False and w.drift_shear_stress.stationary is None
+    assert w.stationary is False
+
+
 def test_stop_rule_needs_a_stationary_window_in_auto_mode():
     rng = np.random.default_rng(9)
     n = 1000

@@ -457,7 +457,8 @@ class DriftTest:
     p_value : float
         Two-sided p-value of ``z`` (Student's t with ``dof`` degrees of freedom).
     stationary : bool or None
-        ``|z| <= z_crit``; None when the window is too short to test (fewer than 16 samples).
+        ``|z| <= z_crit``; None when the window cannot be tested (fewer than 16 samples, or
+        non-finite ones).
     dof : float
         Degrees of freedom of the error, ``n_eff - 1`` of the reference part (at least 1).
     z_crit : float
@@ -544,7 +545,7 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     x = np.asarray(x, dtype=float).ravel()
     n = x.size
     nan = math.nan
-    if n < 16:
+    if n < 16 or not np.isfinite(x).all():  # no verdict (a nan is not a drift)
         return DriftTest(nan, nan, nan, nan, nan, None)
     a = max(1, round(first * n))
     nb = max(1, round(last * n))
@@ -660,11 +661,14 @@ class WindowChoice:
 
     @property
     def stationary(self) -> bool | None:
-        """Both p and tau pass :func:`drift_test` (None if the window is too short to test)."""
+        """Both p and tau pass :func:`drift_test` (False if either fails; else None if either
+        could not be tested)."""
         v = (self.drift_pressure.stationary, self.drift_shear_stress.stationary)
+        if False in v:
+            return False
         if None in v:
             return None
-        return bool(all(v))
+        return True
 
     @property
     def rel_err(self) -> float:
@@ -914,8 +918,9 @@ class ShearResult:
     stationary : bool or None
         Whether the averaging window passed the stationarity test (:func:`drift_test`,
         Geweke's first-10 % against last-50 % comparison at the 3-sigma level) for both
-        p and tau; None when the window was too short to test.  False means the averages
-        still drift: a longer transient (``transient="auto"``) or a longer run is needed.
+        p and tau; None when the window could not be tested (too short, or not finite).
+        False means the averages still drift: a longer transient (``transient="auto"``) or a
+        longer run is needed.
     drift_pressure, drift_pressure_z : float
         Relative change of p from the first 10 % to the last 50 % of the window,
         ``(p_last - p_first) / p``, and its z-score in units of its standard error.
