@@ -1546,17 +1546,24 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
                          seed_error, Mapping) else str(seed_error)),
                      "min_scatter_replicas": min_scatter_replicas,
                      "pooled": good.attrs.get("pooled", []),
-                     "seed_rel_by_regime": _seed_summary(good)})
+                     "seed_rel_by_regime": _seed_summary(good, min_scatter_replicas)})
     assert result is not None
     return result
 
 
-def _seed_summary(good) -> dict[str, list[float]]:
-    """regime -> [s_p, s_eta]: the largest used in each regime (one value per regime unless
-    contact laws or cohesion models are mixed)."""
+def _seed_summary(good, min_scatter_replicas: int) -> dict[str, list[float]]:
+    """regime -> [s_p, s_eta]: the largest used in each regime, i.e. over the single runs and
+    the points pooled from fewer than ``min_scatter_replicas`` replicas (the scatter error of
+    the others contains the seed part; one value per regime unless contact laws, cohesion
+    models or error estimators are mixed)."""
     out: dict[str, list[float]] = {}
     if "seed_regime" not in good:
         return out
+    n = good["n_replicas"].to_numpy(int)
+    used = good[(n == 1) | (n < min_scatter_replicas)]
+    for r, g in used.groupby("seed_regime"):
+        out[str(r)] = [float(g["seed_rel_p"].max()), float(g["seed_rel_eta"].max())]
+    return out
     for r, g in good.groupby("seed_regime"):
         out[str(r)] = [float(g["seed_rel_p"].max()), float(g["seed_rel_eta"].max())]
     return out

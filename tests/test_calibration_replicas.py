@@ -221,6 +221,14 @@ def test_calibrate_records_pooling_and_seed_option():
     assert all(g["n_replicas"] == 4 for g in fit.options["pooled"])
     assert fit.steps["quasistatic"].n_points == 4
     assert fit.options["seed_error"] == "measured" and fit.options["pool_seeds"] is True
+    # M = 4 < 8: the model error uses the quasistatic seed part, recorded as used
+    s_qs = cal.seed_scatter(frame(rows[:1]), true)
+    assert fit.options["seed_rel_by_regime"] == {
+        "quasistatic": [pytest.approx(s_qs[1][0]), pytest.approx(s_qs[2][0])]}
+    # M = 4 >= min_scatter_replicas: the scatter alone, no seed part used anywhere
+    scat = cal.calibrate(frame(rows), true, steps=("quasistatic",), fixed=("phi_c",),
+                         min_scatter_replicas=4)
+    assert len(scat.options["pooled"]) == 4 and scat.options["seed_rel_by_regime"] == {}
     off = cal.calibrate(frame(rows), true, steps=("quasistatic",), pool_seeds=False,
                         seed_error=None)
     assert off.steps["quasistatic"].n_points == 16
