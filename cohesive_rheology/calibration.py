@@ -82,10 +82,11 @@ at N = 500 in the quasistatic regime).  Before the steps, :func:`calibrate` ther
   seed-to-seed part.  With fewer than ``min_scatter_replicas`` (default 8) replicas the scatter
   error, with M - 1 degrees of freedom, is too noisy to weight a fit: points whose replicas
   happen to agree get too much weight and the fit errors come out too small (on synthetic data
-  with a 2 % seed part, 8 phi: 47 % of the true eps within 1 sigma at M = 3, 55 % at M = 5,
-  61 % at M = 8, 67 % at M = 16, against the nominal 64 % of Student-t with 6 degrees of
-  freedom).  There the error is the larger of it and the model error
-  ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (61 % at M = 3, 58 % at M = 5);
+  with a 2 % seed part, 8 phi, the setup of ``tests/test_calibration_replicas.py``
+  ``test_synthetic_seed_scatter_coverage`` with 1000 fits each, +-1.5 %: 48 % of the true eps
+  within 1 sigma at M = 3, 56 % at M = 5, 61 % at M = 8, 64 % at M = 16, against the nominal
+  64 % of Student-t with 6 degrees of freedom).  There the error is the larger of it and the
+  model error ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (64 % at M = 3 and at M = 5);
 * for a point with a single run adds the measured seed-to-seed relative standard deviation
   ``s`` of its regime in quadrature (``seed_error="measured"``, the default): ``pressure_err ->
   sqrt(pressure_err^2 + (s_p p)^2)`` and ``stress_ratio_err -> sqrt(e^2 + (s_eta eta)^2)``, so
