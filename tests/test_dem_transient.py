@@ -60,8 +60,8 @@ def test_pair_sums_give_the_exact_covariance_of_two_segment_means():
 def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
     # 15 and 100 correlation times.  Nominal rate 0.27 % (3 sigma, Student's t with
     # n_eff - 1 degrees of freedom); the error the drift is measured against is itself
-    # fitted, so short windows have heavier tails: about 2 % measured
-    # (validation/dem_transient.py); here 1.6 % and 0.4 %.  A naive error (no correlation)
+    # fitted, so short windows have heavier tails: 2.7 % at 15 and 1.1 % at 50 correlation
+    # times in data/dem_transient.json (validation/dem_transient.py); here 1.6 % and 0.4 %.  A naive error (no correlation)
     # would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
     rng = np.random.default_rng(11)
     tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(250)]
@@ -115,8 +115,9 @@ def test_exponential_decay_is_flagged_and_truncated_near_the_mse_optimum():
     # (median 0.6 d_opt), never beyond 0.2-2.5 d_opt
     assert np.mean((cuts >= 0.3 * d_opt) & (cuts <= 1.5 * d_opt)) >= 0.9, (d_opt, cuts)
     assert np.all((cuts >= 0.2 * d_opt) & (cuts <= 2.5 * d_opt)), (d_opt, cuts)
-    # MSER leaves a residual bias of ~0.5 error (it truncates before d_opt), which the drift
-    # test still sees in ~10 % of the seeds (then a run with transient="auto" goes on)
+    # MSER leaves a residual bias of ~0.3-0.4 error (it truncates before d_opt), which the
+    # drift test still sees in a few seeds (2 of these 40; 1 % of 100 in data/dem_transient.json;
+    # then a run with transient="auto" goes on)
     assert np.mean(z_after) >= 0.8
     # the fixed window is biased by ~2 of its (drift-inflated) errors; after the cut < 1.5
     assert abs(np.mean(dev)) < 1.5 and np.mean(np.abs(np.array(dev)) < 3.0) >= 0.85
@@ -247,7 +248,10 @@ def test_dem_fixed_transient_is_unchanged_by_the_test():
     r = run(sc, strain=0.6, average_strain=0.3, progress=False)
     assert r.transient == "fixed" and r.transient_strain == pytest.approx(0.3)
     assert r.extra["stop_reason"] == "strain"
-    assert r.stationary in (True, False, None)
+    spacing = r.extra["sample_every"] / sc.steps_per_strain
+    assert r.average_strain == pytest.approx(0.3, abs=spacing)  # the last 0.3, to a sample
+    # the window (20 samples) is tested, not skipped as the fixed-window stop check does
+    assert r.stationary is not None and math.isfinite(r.drift_pressure_z)
 
 
 # ----------------------------------------------------------------------------- LAMMPS driver
@@ -283,7 +287,7 @@ def test_lammps_driver_checks_the_stop_rule_on_the_shared_schedule(tmp_path):
             expected += 1
     assert res.extra["stop_checks"] == expected
     assert 3 <= expected < len(past) / 2, (expected, len(past))
-    assert res.transient == "fixed" and res.stationary in (True, False, None)
+    assert res.transient == "fixed" and res.stationary is not None  # the result's window is tested
 
 
 @pytest.mark.skipif(not _lammps_ok(), reason='needs pip install "cohesive-rheology[lammps]"')
