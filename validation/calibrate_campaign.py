@@ -144,18 +144,18 @@ def failures_table(df: pd.DataFrame) -> str:
 
 
 def replica_failure_note(df: pd.DataFrame) -> str:
-    """How many Rognon Bo* = 1e-2 replicas (replicas-mu0.1) sheared in a band."""
+    """How many Rognon Bo* = 1e-2 replicas (replicas-mu0.1) sheared in a band, as a sentence
+    to append (with its leading spaces), or "" when none did."""
     r = df[(df["sweep"].isin(REPLICA_SWEEPS)) & (df["cohesion"] == "rognon")
            & np.isclose(df["bond"].astype(float), 1e-2)]
-    if not len(r):
-        return ""
     bad = r[r["status"] != "ok"]
+    if not len(bad):
+        return ""
     hv = bad["homogeneity_velocity"].astype(float)
-    rms = f", with velocity-profile rms {hv.min():.2f}-{hv.max():.2f}" if len(bad) else ""
-    return (f"The Rognon Bo* = 1e-2 replicas of `replicas-mu0.1` (phi = 0.59, gamma_hat = "
+    return (f"  The Rognon Bo* = 1e-2 replicas of `replicas-mu0.1` (phi = 0.59, gamma_hat = "
             f"1e-3, deep in the cohesive regime, eta ~ 1.1) band in {len(bad)} of {len(r)} "
-            f"seeds{rms}: that state too is close to the instability; the seed statistics keep "
-            "them out")
+            f"seeds, with velocity-profile rms {hv.min():.2f}-{hv.max():.2f}: that state too "
+            "is close to the instability; the seed statistics keep them out")
 
 
 def _ve(fit: cal.CalibrationResult, step: str, name: str) -> str:
@@ -597,7 +597,7 @@ def main() -> int:
           "failure path: its seed 3 bands, seed 4 does not), two Bo* = 1e-2 runs at phi_c(mu) "
           "sheared in a band; both sit just above the 0.08 bound (the homogeneous runs of that "
           "sweep reach 0.03-0.065), which says that strongly cohesive states at phi_c are close "
-          "to the shear-banding instability.  "
+          "to the shear-banding instability."
           + replica_failure_note(df) + ":", "",
           failures_table(df), "",
           "Rows excluded by `good_points`: "
