@@ -48,6 +48,8 @@ from scipy.signal import lfilter
 from cohesive_rheology.dem import Scene
 from cohesive_rheology.dem.result import (
     DRIFT_ALPHA,
+    DRIFT_FIRST,
+    DRIFT_LAST,
     MSER_BATCH,
     check_due,
     choose_window,
@@ -59,7 +61,7 @@ from cohesive_rheology.dem.result import (
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from dem_error_bars import SERIES, load_cache
+from dem_error_bars import SERIES, STATES, load_cache
 
 OUT = ROOT / "data" / "dem_transient.json"
 PARTIAL = ROOT / "data" / "dem_transient.partial.json"
@@ -137,7 +139,7 @@ def _pt(rec: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def _result(rec: dict, upto: int, average_strain: float, transient: str):
-    s, _, _ = _pt(rec)
+    s = rec["strain"]
     return result_from_samples(Scene.from_dict(rec["scene"]),
                                {"strain": s[:upto], "stress": rec["stress"][:upto]},
                                average_strain=average_strain, steps=0, wall_time=0.0,
@@ -253,7 +255,9 @@ def replicas() -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--seeds", type=int, default=2000, help="synthetic seeds per case")
+    ap.add_argument("--seeds", type=int, default=1000,
+                    help="synthetic seeds per false-alarm case (a tenth, at least 40, per decay "
+                         "case); data/dem_transient.json has 1000")
     ap.add_argument("--reuse-synthetic", action="store_true",
                     help="keep the synthetic part of an existing data/dem_transient.json")
     args = ap.parse_args(argv)
@@ -273,12 +277,12 @@ def main(argv: list[str] | None = None) -> int:
         "script": "validation/dem_transient.py",
         "code_version": code_version(),
         "drift_test": {"alpha": DRIFT_ALPHA, "critical": "Student t, nu = n_eff - 1 of the reference",
-                       "first": 0.1, "last": 0.5,
+                       "first": DRIFT_FIRST, "last": DRIFT_LAST,
                        "reference": "window after its first 10 %, quadratic trend removed, detrended blocking expectation"},
         "mser_batch": MSER_BATCH,
         "replica_series": str(SERIES.relative_to(ROOT)),
         "replica_series_code_version": sorted({r["code_version"] for r in load_cache().values()}),
-        "states": {k: v.to_dict() for k, v in __import__("dem_error_bars").STATES.items()},
+        "states": {k: v.to_dict() for k, v in STATES.items()},
         "auto_emulation": {"strain": 4.0, "average_strain": 2.0, "max_strain": 12.0},
         "synthetic": syn,
         "synthetic_code_version": syn_version,
