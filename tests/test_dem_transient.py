@@ -61,8 +61,9 @@ def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
     # 15 and 100 correlation times.  Nominal rate 0.27 % (3 sigma, Student's t with
     # n_eff - 1 degrees of freedom); the error the drift is measured against is itself
     # fitted, so short windows have heavier tails: 2.7 % at 15 and 1.1 % at 50 correlation
-    # times in data/dem_transient.json (validation/dem_transient.py); here 1.6 % and 0.4 %.  A naive error (no correlation)
-    # would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
+    # times in data/dem_transient.json (validation/dem_transient.py); here 1.6 % and 0.4 %.
+    # A naive error (no correlation) would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of
+    # ~40 %.
     rng = np.random.default_rng(11)
     tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(250)]
     z = np.array([t.z for t in tests])

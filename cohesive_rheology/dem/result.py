@@ -1174,6 +1174,6 @@ def result_from_samples(
         drift_shear_stress=win.drift_shear_stress.rel,
         drift_shear_stress_z=win.drift_shear_stress.z,
         transient=transient,
-        transient_strain=win.transient_strain if win.truncated else float(strain[-1] - average_strain),
+        transient_strain=win.transient_strain,
         extra=dict(extra or {}),
     )
