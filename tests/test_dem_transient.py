@@ -304,3 +304,16 @@ def test_lammps_auto_transient_reports_like_the_builtin_engine(tmp_path):
         assert res.stationary is not False
     assert 0.0 <= res.transient_strain < res.strain and res.strain <= 0.9 + 1e-6
     assert np.isfinite(res.z_ext) and np.isfinite(res.drift_pressure_z)
+
+
+def test_short_windows_can_always_fail():
+    """The degrees of freedom come from the fitted model, n_eff = (n - a)^2 / S(n - a): with the
+    sample variance of the detrended reference over sem^2 (biased low) a third of stationary
+    25-sample windows (integrated time 5 samples) sat at the floor of 1 degree of freedom,
+    critical z ~ 236, and could not fail whatever their drift."""
+    dofs = []
+    for seed in range(200):
+        t = drift_test(1.0 + 0.05 * ar1(25, 5.0, np.random.default_rng(seed)))
+        dofs.append(t.dof)
+        assert t.z_crit < 40.0  # (at most ~1.6 dof where the fit finds a long correlation)
+    assert min(dofs) > 1.0

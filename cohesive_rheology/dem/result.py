@@ -510,7 +510,9 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
 
     The z-score is compared with Student's t with ``nu = n_eff - 1`` degrees of freedom of the
     reference (its error is estimated from about ``n_eff`` independent samples: a
-    Welch-Satterthwaite-type small-sample correction) at the two-sided level ``alpha``.
+    Welch-Satterthwaite-type small-sample correction) at the two-sided level ``alpha``, with
+    ``n_eff = (n - a)^2 / S(n - a)`` of the fitted model (the sample variance of the detrended
+    reference over ``sem_ref^2`` is biased low in short windows and left some unable to fail).
 
     Measured on stationary AR(1) series and exponential decays in
     ``validation/dem_transient.py`` (``data/dem_transient.json``, docs/dem.md): the false-alarm
@@ -567,10 +569,14 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
         return DriftTest(delta, 0.0, 0.0 if exact else math.inf, rel, 1.0 if exact else 0.0, exact)
     ls, bs, s2, _ = _blocking_levels(r)
     sem_ref, _, corr = _model_sem(r, ls, bs, s2, integrated_time(r), detrended=DRIFT_DETREND)
-    n_eff = var_r / sem_ref**2
     # s_m = S(m) for the lengths m named
     s_n, s_a, s_nb, s_b, s_na, s_ba = _pair_sums(corr, np.array([n, a, nb, b, n - a, b - a]), n)
-    sig2 = sem_ref**2 * (n - a) ** 2 / s_na  # the model's variance (sem_ref of the reference)
+    # independent samples of the reference under the fitted model, (n - a)^2 / S(n - a): not
+    # var_r / sem_ref^2, whose sample variance of a detrended short series is biased low (it hit
+    # the dof floor of 1, critical z ~ 236, in 13-24 % of stationary windows 8-15 correlation
+    # times long, so that those windows could not fail)
+    n_eff = (n - a) ** 2 / s_na
+    sig2 = sem_ref**2 * n_eff  # the model's variance (sem_ref of the reference)
     cov = 0.5 * (s_n - s_b - s_na + s_ba)
     var = sig2 * (s_a / a**2 + s_nb / nb**2 - 2.0 * cov / (a * nb))
     err = math.sqrt(max(var, 0.0))
