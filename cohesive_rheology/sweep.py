@@ -59,7 +59,9 @@ raises, when the stresses are not finite or an overlap exceeds :data:`BLOWUP_OVE
 blow-up), or when the Appendix A check finds inhomogeneous shear; it is ``nonstationary`` when
 its averaging window fails the drift test (``ShearResult.stationary`` False).  Such rows carry
 their reason and are dropped by :func:`cohesive_rheology.calibration.good_points` (status not
-``ok``), so they never enter a fit; ``retry_failed=True`` reruns them.
+``ok``), so they never enter a fit; ``retry_failed=True`` reruns them (for a
+``nonstationary`` row this gives the same window again, the engine being deterministic:
+``transient = "auto"`` or a longer ``strain``, a new point, is the remedy).
 """
 
 from __future__ import annotations
@@ -466,7 +468,8 @@ def _write_rows(path: Path, rows: Sequence[Mapping[str, Any]]) -> None:
 
 @dataclass
 class SweepReport:
-    """What :func:`run_sweep` did."""
+    """What :func:`run_sweep` did (``failed`` counts every row not ``ok``: failed or
+    nonstationary; ``failures`` holds their reasons)."""
 
     output: Path
     total: int
@@ -480,7 +483,7 @@ class SweepReport:
 
     def __str__(self) -> str:
         return (f"sweep -> {self.output}: {self.total} scenes, {self.skipped} already done, "
-                f"{self.ran} run ({self.ok} ok, {self.failed} failed) in {self.wall_time:.1f} s "
+                f"{self.ran} run ({self.ok} ok, {self.failed} failed or nonstationary) in {self.wall_time:.1f} s "
                 f"wall, {self.cpu_time:.1f} s CPU")
 
 
