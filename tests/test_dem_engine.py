@@ -158,7 +158,7 @@ def test_short_last_chunk_gives_finite_averages():
 
 def test_target_error_checks_are_sparse_and_resume_safe():
     """The target_rel_err check runs every 10 samples early, then at 5-10 % intervals."""
-    from cohesive_rheology.dem.engine import _check_due
+    from cohesive_rheology.dem.result import check_due as _check_due
 
     due = [n for n in range(1, 20001) if _check_due(n)]
     assert due[:3] == [10, 20, 30]

@@ -525,10 +525,6 @@ def _series(rows: list[dict[str, Any]], keys: tuple[str, ...] | None = None
     return {k: np.array([r[k] for r in rows]) for k in (rows[0] if keys is None else keys)}
 
 
-#: The stop-rule schedule, shared with the LAMMPS driver (:func:`.result.check_due`).
-_check_due = check_due
-
-
 def run_builtin(
     scene: Scene,
     strain: float,
@@ -650,7 +646,7 @@ def run_builtin(
                 # first at the sample that reaches `strain`, then on the shared schedule (both
                 # functions of the rows alone: a resumed run stops where an uninterrupted one does)
                 first = len(rows) < 2 or rows[-2]["strain"] < strain - 1e-12
-                if first or _check_due(len(rows)):
+                if first or check_due(len(rows)):  # schedule shared with the LAMMPS driver
                     ser = _series(rows, ("strain", "stress"))  # profiles are not needed here
                     stop, why, _ = stop_check(
                         ser["strain"], np.trace(ser["stress"], axis1=1, axis2=2) / 3.0,
