@@ -424,7 +424,7 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
 #: quantile of Student's t (``nu = n_eff - 1`` of the reference part) is not stationary.
 #: 0.0027 is the 3-sigma level of a Gaussian (``z_crit = 3`` for long windows; 3.5-4.3 for
 #: windows 8-15 correlation times long).  Measured false-alarm rates per quantity on
-#: stationary AR(1) series are higher: 2.7-3.1 % for 8-15 correlation times, 1.1 % for 50,
+#: stationary AR(1) series are higher: 2.7-3.2 % for 8-15 correlation times, 1.2 % for 50,
 #: 0.6 % for 200 (the error the drift is measured against is itself fitted;
 #: ``validation/dem_transient.py``, docs/dem.md).
 DRIFT_ALPHA = 0.0027
@@ -516,7 +516,7 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
 
     Measured on stationary AR(1) series and exponential decays in
     ``validation/dem_transient.py`` (``data/dem_transient.json``, docs/dem.md): the false-alarm
-    rate per quantity is 3.1 % for windows 8 correlation times long, 2.7 % for 15, 1.1 % for
+    rate per quantity is 3.2 % for windows 8 correlation times long, 2.7 % for 15, 1.2 % for
     50 and 0.6 % for 200, against the nominal 0.27 % (the z-scores have a robust spread of
     1.02-1.12, but heavier tails than Student's t: the error is itself fitted).  An
     exponential decay by 30 % of the mean over 5 correlation times, on noise of 5 %, is
