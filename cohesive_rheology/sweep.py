@@ -483,7 +483,7 @@ class SweepReport:
 
     def __str__(self) -> str:
         return (f"sweep -> {self.output}: {self.total} scenes, {self.skipped} already done, "
-                f"{self.ran} run ({self.ok} ok, {self.failed} failed or nonstationary) in {self.wall_time:.1f} s "
+                f"{self.ran} run ({self.ok} ok, {self.failed} failed) in {self.wall_time:.1f} s "
                 f"wall, {self.cpu_time:.1f} s CPU")
 
 
