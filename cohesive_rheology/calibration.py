@@ -95,7 +95,9 @@ at N = 500 in the quasistatic regime).  Before the steps, :func:`calibrate` ther
   ``validation/dem_replica_pooling.py`` from seed replicas, with provenance), per contact law,
   cohesion model and regime (the arg-max regime of Eq. 10 under the reference set,
   :func:`cohesive_rheology.closures.regime`); ``seed_error=None`` switches it off, a mapping
-  ``{regime: (s_p, s_eta)}`` or another CSV replaces the table.
+  ``{regime: (s_p, s_eta)}`` or another CSV replaces the table.  The table was measured at
+  N = 500; its variance is scaled to each run's N as 1/N (``seed_scale_with_n=True``, the
+  default), as replicas at N = 2000 showed (:func:`seed_scatter`).
 
 Runs whose errors come from the estimator before commit b433889 (every ``data/dem`` sweep
 but ``replicas-mu0.1``; their errors of campaign-length runs fall 1.3-1.6x short) are marked
@@ -425,15 +427,18 @@ def load_seed_scatter(path: str | Path | None = None):
 ERROR_ESTIMATORS = ("current", "v0")
 
 
-def _table_rel_sd(t) -> dict[tuple[str, str, str, str, str], float]:
-    """(errors, contact, cohesion, regime, quantity) -> sqrt(max(mean rel_var, 0)): the
-    seed-to-seed variances of the states measured for one key are averaged (unbiased), then
-    the root."""
+def _table_rel_sd(t) -> dict[tuple[str, str, str, str, str], tuple[float, float]]:
+    """(errors, contact, cohesion, regime, quantity) -> (rel_var, N rel_var): the seed-to-seed
+    variances of the states measured for one key averaged (unbiased), as they are and times the
+    number of particles of their runs (nan without an ``n_particles`` column)."""
     if "errors" not in t:
         t = t.assign(errors="current")
-    g = t.assign(rel_var=t["rel_var"].astype(float)).groupby(
-        ["errors", "contact", "cohesion", "regime", "quantity"])["rel_var"].mean()
-    return {tuple(str(x) for x in k): math.sqrt(max(float(v), 0.0)) for k, v in g.items()}
+    rv = t["rel_var"].astype(float)
+    nv = rv * (t["n_particles"].astype(float) if "n_particles" in t else math.nan)
+    g = t.assign(rel_var=rv, n_rel_var=nv).groupby(
+        ["errors", "contact", "cohesion", "regime", "quantity"])[["rel_var", "n_rel_var"]].mean()
+    return {tuple(str(x) for x in k): (float(v["rel_var"]), float(v["n_rel_var"]))
+            for k, v in g.iterrows()}
 
 
 def _regimes(df, ref: ParameterSet) -> np.ndarray:
@@ -446,7 +451,8 @@ def _regimes(df, ref: ParameterSet) -> np.ndarray:
                                 df["bond"].to_numpy(float), r), dtype=str)
 
 
-def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
+def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured", *,
+                 scale_with_n: bool = True):
     """Seed-to-seed relative standard deviations of p and eta for every row.
 
     Parameters
@@ -459,6 +465,16 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
         "measured": :data:`SEED_SCATTER_FILE`; a path: a table of the same format; a mapping
         ``{regime: (s_p, s_eta)}`` (relative, e.g. 0.011 for 1.1 %) for every regime of
         :data:`SEED_REGIMES`; None: zeros.
+    scale_with_n : bool
+        For a table: scale the variance of ``current``-estimator entries to the row's number of
+        particles, ``s^2(N) = <N_t s_t^2> / N`` (default True).  The seed-to-seed part is a
+        fluctuation of the whole packing, so its variance falls as 1/N: 24 replicas of the vdW
+        state (0.59, 1e-3, 1e-3) gave 4.91 +- 1.02 % of p at N = 500 and 2.91 +- 0.70 % at
+        N = 2000, against 2.46 +- 0.51 % from 1/sqrt(N) (``validation/dem_seed_scatter_n.py``,
+        ``data/replicas_n2000``).  ``v0`` entries hold the old estimator's deficit as well,
+        whose dependence on N was not measured: they are never scaled (at N > N_t this errs on
+        the large side).  Rows without ``n_particles``, and table entries without it, are not
+        scaled.
 
     Returns
     -------
@@ -502,6 +518,8 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
     contact = df["contact"].astype(str).to_numpy() if "contact" in df else np.full(n, "hookean")
     cohesion = (df["cohesion"].astype(str).to_numpy() if "cohesion" in df
                 else np.full(n, "none"))
+    n_row = (df["n_particles"].to_numpy(float) if "n_particles" in df
+             else np.full(n, math.nan))
     out_p, out_e = np.zeros(n), np.zeros(n)
     for i in range(n):
         r = str(reg[i])
@@ -518,7 +536,11 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured"):
             if v is None:
                 raise ValueError(f"seed-to-seed table has no entry for regime {r!r}, "
                                  f"quantity {q!r} ({contact[i]}, {coh}, errors {est[i]})")
-            vals.append(v)
+            var, n_var = v
+            if (scale_with_n and est[i] == "current" and math.isfinite(n_var)
+                    and n_row[i] > 0):
+                var = n_var / n_row[i]
+            vals.append(math.sqrt(max(var, 0.0)))
         out_p[i], out_e[i] = vals
     return reg, out_p, out_e
 
@@ -713,7 +735,8 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
 
 
 def replica_errors(df, ref: ParameterSet, *, pool_seeds: bool = True,
-                   seed_error: Any = "measured", min_scatter_replicas: int = 8):
+                   seed_error: Any = "measured", min_scatter_replicas: int = 8,
+                   seed_scale_with_n: bool = True):
     """Honest errors for the fits: pool seed replicas, add the seed-to-seed part to single runs.
 
     Parameters
@@ -729,6 +752,9 @@ def replica_errors(df, ref: ParameterSet, *, pool_seeds: bool = True,
         (:func:`seed_scatter`); None: off.
     min_scatter_replicas : int
         See :func:`pool_seed_replicas`.
+    seed_scale_with_n : bool
+        Scale the table's seed-to-seed variance to each row's number of particles (1/N;
+        ``scale_with_n`` of :func:`seed_scatter`).
 
     Returns
     -------
@@ -741,7 +767,7 @@ def replica_errors(df, ref: ParameterSet, *, pool_seeds: bool = True,
     d = df.copy()
     if len(d) and "bond" not in d:
         d["bond"] = 0.0
-    reg, sp, se = seed_scatter(d, ref, seed_error)
+    reg, sp, se = seed_scatter(d, ref, seed_error, scale_with_n=seed_scale_with_n)
     if pool_seeds:
         d = pool_seed_replicas(d, min_scatter_replicas=min_scatter_replicas, s_p=sp, s_eta=se)
         pos = {lab: k for k, lab in enumerate(df.index)}
@@ -1434,7 +1460,8 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
               blend: bool = True, stress_vary: Sequence[str] = STRESS_VARY,
               fixed: Sequence[str] = (), n_particles: int | None = None,
               pool_seeds: bool = True, seed_error: Any = "measured",
-              min_scatter_replicas: int = 8) -> CalibrationResult:
+              min_scatter_replicas: int = 8,
+              seed_scale_with_n: bool = True) -> CalibrationResult:
     """Run the Appendix B procedure on a DEM dataset.
 
     Parameters
@@ -1481,6 +1508,9 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
     min_scatter_replicas : int
         Fewer pooled replicas than this: the error is the larger of the scatter error and the
         model error (:func:`pool_seed_replicas`; default 8).
+    seed_scale_with_n : bool
+        Scale the table's seed-to-seed variance (measured at N = 500) to each run's number of
+        particles as 1/N (:func:`seed_scatter`; default True).
 
     Returns
     -------
@@ -1501,7 +1531,8 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
     good = good_points(df, mu=base.mu, contact=base.contact, cohesion=base.cohesion,
                        n_particles=n_particles)
     good = replica_errors(good, base, pool_seeds=pool_seeds, seed_error=seed_error,
-                          min_scatter_replicas=min_scatter_replicas)
+                          min_scatter_replicas=min_scatter_replicas,
+                          seed_scale_with_n=seed_scale_with_n)
     ref = base
     result = None
     for _pass in range(n_passes):
@@ -1546,6 +1577,7 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
                      "seed_error": (seed_error if seed_error is None or isinstance(
                          seed_error, Mapping) else str(seed_error)),
                      "min_scatter_replicas": min_scatter_replicas,
+                     "seed_scale_with_n": seed_scale_with_n,
                      "pooled": good.attrs.get("pooled", []),
                      "seed_rel_by_regime": _seed_summary(good, min_scatter_replicas)})
     assert result is not None

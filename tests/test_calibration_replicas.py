@@ -322,3 +322,27 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
     assert fits["single"]["options"]["seed_error"] is None
     n_pooled = fits["pooled"]["steps"]["inertial"]["n_points"]
     assert fits["single"]["steps"]["inertial"]["n_points"] == 3 * n_pooled
+
+
+def test_seed_part_scales_as_one_over_n():
+    """The table (N = 500) scaled to a run's N as variance / N (seed_scatter, scale_with_n):
+    an N = 2000 run gets half the relative sd, the v0 entries (estimator deficit mixed in)
+    are not scaled, and scale_with_n=False restores the table's value."""
+    t = cal.load_seed_scatter()
+    assert set(t["n_particles"].astype(int)) == {500}
+    rows = [row(phi=0.64), row(phi=0.64, seed=2), row(phi=0.64, seed=3)]
+    d = frame(rows)
+    d["n_particles"] = [500, 2000, 2000]
+    d["error_estimator"] = ["current", "current", "v0"]
+    _, sp, se = cal.seed_scatter(d, BASE)
+    assert sp[0] > 0 and se[0] > 0
+    assert sp[1] == pytest.approx(sp[0] / 2) and se[1] == pytest.approx(se[0] / 2)
+    _, sp_off, _ = cal.seed_scatter(d, BASE, scale_with_n=False)
+    assert sp_off[1] == pytest.approx(sp[0]) and sp_off[0] == pytest.approx(sp[0])
+    assert sp[2] == pytest.approx(sp_off[2])          # v0: never scaled
+    # replica_errors passes it on: the N = 2000 single run gets the smaller seed error
+    e = cal.replica_errors(d.iloc[:2], BASE, pool_seeds=False)
+    p, pe = d["pressure"].to_numpy(float), d["pressure_err"].to_numpy(float)
+    assert e["pressure_err"].iloc[1] == pytest.approx(math.hypot(pe[1], sp[0] / 2 * p[1]))
+    e_off = cal.replica_errors(d.iloc[:2], BASE, pool_seeds=False, seed_scale_with_n=False)
+    assert e_off["pressure_err"].iloc[1] > e["pressure_err"].iloc[1]
