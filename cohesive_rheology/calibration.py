@@ -345,7 +345,8 @@ def good_points(df, *, mu: float | None = None, contact: str | None = None,
         keep = keep & ~mask
 
     if "status" in d:
-        drop(d["status"].astype(str) != "ok", "status not ok (failed/inhomogeneous run)")
+        drop(d["status"].astype(str) != "ok",
+             "status not ok (failed, inhomogeneous or nonstationary run)")
     if "homogeneous" in d:
         h = d["homogeneous"].astype(str).str.lower()
         drop(h.isin(["false", "0", "0.0"]), "inhomogeneous shear (Appendix A)")

@@ -299,7 +299,7 @@ def test_committed_inhomogeneous_runs_are_failed_and_never_fitted(files, mu, ste
     assert (bad["pressure"] > 0).all()  # a finished run, failed by classification only
     good = cal.good_points(df, mu=mu)
     assert not set(bad.index) & set(good.index)
-    assert good.attrs["excluded"]["status not ok (failed/inhomogeneous run)"] == len(bad)
+    assert good.attrs["excluded"]["status not ok (failed, inhomogeneous or nonstationary run)"] == len(bad)
     base = cr.parameter_set("hookean-vdw", mu).published()
     if "inertial" not in steps:
         base = cr.parameter_set("hookean-vdw", mu)

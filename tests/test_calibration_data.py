@@ -24,8 +24,9 @@ def test_sweep_csv_has_provenance(path):
               "n_particles", "strain_target", "wall_time", "cpu_time"):
         assert c in PROVENANCE_COLUMNS and c in df.columns, c
     assert df["key"].is_unique
-    assert set(df["status"]) <= {"ok", "failed"}
-    bad = df[df["status"] == "failed"]
+    # nonstationary: the window still drifted (dem.result.drift_test); out of the fits as well
+    assert set(df["status"]) <= {"ok", "failed", "nonstationary"}
+    bad = df[df["status"] != "ok"]
     assert bad["failure"].astype(str).str.len().gt(0).all()
     ok = df[df["status"] == "ok"]
     assert (ok["pressure"] > 0).all() and ok["pressure_err"].map(math.isfinite).all()
