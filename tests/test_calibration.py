@@ -289,17 +289,20 @@ def test_committed_inhomogeneous_runs_are_failed_and_never_fitted(files, mu, ste
         assert p.exists(), f"{p} is part of the committed dataset"
     df = cal.load_dataset(paths)
     df = df[np.isclose(df["mu"].astype(float), mu)]
-    bad = df[df["status"] != "ok"]
+    not_ok = df[df["status"] != "ok"]
+    # the banded runs (other rows may be nonstationary: a drifting window, also kept out)
+    bad = not_ok[not_ok["failure"].astype(str).str.startswith("inhomogeneous shear (Appendix A)")]
     assert len(bad) >= 1
+    assert set(not_ok["status"]) <= {"failed", "nonstationary"}
     # recorded with its reason and the Appendix A measures that triggered it
-    assert bad["failure"].astype(str).str.startswith("inhomogeneous shear (Appendix A)").all()
     assert (bad["homogeneous"].astype(str).str.lower() == "false").all()
     assert ((bad["homogeneity_velocity"] > HOMOGENEITY_VELOCITY_TOL)
             | (bad["homogeneity_phi"] > HOMOGENEITY_PHI_TOL)).all()
     assert (bad["pressure"] > 0).all()  # a finished run, failed by classification only
     good = cal.good_points(df, mu=mu)
     assert not set(bad.index) & set(good.index)
-    assert good.attrs["excluded"]["status not ok (failed, inhomogeneous or nonstationary run)"] == len(bad)
+    assert good.attrs["excluded"]["status not ok (failed, inhomogeneous or nonstationary run)"] == len(not_ok)
+    assert not set(not_ok.index) & set(good.index)
     base = cr.parameter_set("hookean-vdw", mu).published()
     if "inertial" not in steps:
         base = cr.parameter_set("hookean-vdw", mu)
