@@ -8,7 +8,7 @@ Outputs:
 * ``data/fits/hookean-vdw-mu0.1-N<N>.json`` -- the free fit of each system size N (values,
   errors, correlations, selections), with the honest errors (seed replicas pooled, the
   measured seed-to-seed error added to single runs);
-* ``data/fits/hookean-vdw-mu0.1-N<N>-own-errors.json`` -- the fit as it was before: the runs'
+* ``data/fits/hookean-vdw-mu0.1-N<N>-own-errors.json`` -- the fit on the runs'
   own errors (``pool_seeds=False, seed_error=None``), without the replica sweep, for the
   comparison in the docs;
 * ``data/fits/hookean-vdw-mu<mu>-tableI-completion.json`` (mu = 0.1, 0.3, 0.5) -- alpha_inert
@@ -141,6 +141,37 @@ def failures_table(df: pd.DataFrame) -> str:
                      f"{r['bond']:g} | {int(r['n_particles'])} | {int(r['seed'])} | "
                      f"{r['strain']:.3g} | {r['failure']} |")
     return "\n".join(lines)
+
+
+def banding_note(df: pd.DataFrame) -> str:
+    """The campaign's failures, as sentences: the banded runs (beside ``banded-mu0.1``, the
+    failure-path check, and the replicas) and the nonstationary ones."""
+    camp = df[~df["sweep"].isin(REPLICA_SWEEPS)]
+    band = camp[camp["failure"].astype(str).str.startswith("inhomogeneous")]
+    chk, oth = band[band["sweep"] == "banded-mu0.1"], band[band["sweep"] != "banded-mu0.1"]
+    out = []
+    if len(chk):
+        out.append(f"`banded-mu0.1` holds the banded state of `validation/dem_homogeneity.py` as "
+                   f"the real-run test of the failure path ({len(chk)} of "
+                   f"{int((camp['sweep'] == 'banded-mu0.1').sum())} seeds band).")
+    if len(oth):
+        hv = oth["homogeneity_velocity"].astype(float)
+        ok = camp[(camp["sweep"].isin(set(oth["sweep"]))) & (camp["status"] == "ok")]
+        hok = ok["homogeneity_velocity"].astype(float)
+        where = "; ".join(f"mu {r['mu']:g}, phi {r['phi']:g}, gamma_hat {r['gamma_hat']:g}, "
+                          f"Bo* {r['bond']:g}" for _, r in oth.iterrows())
+        out.append(f"Besides it, {len(oth)} run(s) sheared in a band ({where}; velocity-profile "
+                   f"rms {hv.min():.3f}-{hv.max():.3f}, while the homogeneous runs of the same "
+                   f"sweeps reach {hok.min():.3f}-{hok.max():.3f}): strongly cohesive states at "
+                   "phi_c are close to the shear-banding instability.")
+    ns = camp[camp["status"] == "nonstationary"]
+    if len(ns):
+        redo = camp[(camp.get("transient", pd.Series("fixed", index=camp.index)).astype(str)
+                     == "auto") & (camp["status"] == "ok")]
+        out.append(f"{len(ns)} fixed-transient run(s) drifted (status `nonstationary`); each "
+                   "point was run again with `transient = \"auto\"` (a grid entry of its TOML, "
+                   f"a new key), of which {len(redo)} ended stationary and enter the fits.")
+    return " ".join(out)
 
 
 def replica_failure_note(df: pd.DataFrame) -> str:
@@ -350,7 +381,7 @@ def plateau_check(df: pd.DataFrame) -> str:
                       *out])
 
 
-#: the fits of the honest-error comparison.  "before": the calibration as it was, the runs'
+#: the fits of the honest-error comparison.  "before": the fit on the runs'
 #: own errors and no replica sweep; "seed": the seed-to-seed error added, still without the
 #: replica sweep; the saved fits add the replicas pooled.
 REPLICA_SWEEPS = ("replicas-mu0.1",)
@@ -375,6 +406,38 @@ def seed_table_md() -> str:
                      f"{int(r['n_replicas'])} | {r['ratio']:.2f} ± {r['ratio_err']:.2f} | "
                      f"{100 * r['rel_sd']:.2f} ± {100 * r['rel_sd_err']:.2f} | {r['status']} |")
     return "\n".join(lines)
+
+
+def estimator_note(df: pd.DataFrame) -> str:
+    """Which error estimator made the dataset's rows (column ``error_estimator``)."""
+    c = df["error_estimator"].value_counts()
+    n_v0, n = int(c.get("v0", 0)), len(df)
+    if n_v0 == 0:
+        return (f"all {n} rows ran with the current estimator (the sweeps were rerun after "
+                "it), so only the `current` entries apply here; the `v0` ones serve datasets "
+                "run before it.")
+    v0_sweeps = sorted(set(df.loc[df["error_estimator"] == "v0", "sweep"]))
+    return (f"{n_v0} of {n} rows ran before that commit (sweeps "
+            + ", ".join(f"`{x}`" for x in v0_sweeps) + ") and take the `v0` values.")
+
+
+SEED_N_SUMMARY = ROOT / "data" / "replicas_n2000" / "summary.json"
+
+
+def n_scaling_note() -> str:
+    """The 1/N scaling of the seed part (``seed_scale_with_n``), with its measurement."""
+    txt = ("The table was measured at N = 500; for a run of N particles the `current` "
+           "variances are scaled by 500/N (`seed_scale_with_n=True`, the default; the `v0` "
+           "entries, whose estimator deficit was not measured at other N, are not scaled)")
+    if not SEED_N_SUMMARY.exists():
+        return txt
+    s = json.loads(SEED_N_SUMMARY.read_text())["pressure"]
+    return (txt + ": 24 replicas of the vdW state (0.59, 1e-3, 1e-3) at N = 2000 "
+            f"(`validation/dem_seed_scatter_n.py`) gave a seed part of p of "
+            f"{100 * s['2000']['seed_rel']:.2f} ± {100 * s['2000']['seed_rel_err']:.2f} % against "
+            f"{100 * s['500']['seed_rel']:.2f} ± {100 * s['500']['seed_rel_err']:.2f} % at N = 500, "
+            f"and 1/sqrt(N) predicts {100 * s['seed_rel_2000_expected_1_over_sqrt_n']:.2f} ± "
+            f"{100 * s['seed_rel_2000_expected_err']:.2f} %")
 
 
 def honest_comparison(now: dict, seed: dict, before: dict, sizes: list[int]) -> str:
@@ -592,12 +655,9 @@ def main() -> int:
           "Failed runs (recorded, excluded from every fit).  The Appendix A check "
           "(`cohesive_rheology.dem.result.homogeneity`) fails a run whose time-averaged velocity "
           "profile deviates from the linear one by more than 0.08 (rms, in units of gdot H) or "
-          "whose phi profile varies by more than 8 %.  Besides the banded state of "
-          "`validation/dem_homogeneity.py` (kept in `banded-mu0.1` as the real-run test of the "
-          "failure path: its seed 3 bands, seed 4 does not), two Bo* = 1e-2 runs at phi_c(mu) "
-          "sheared in a band; both sit just above the 0.08 bound (the homogeneous runs of that "
-          "sweep reach 0.03-0.065), which says that strongly cohesive states at phi_c are close "
-          "to the shear-banding instability."
+          "whose phi profile varies by more than 8 %; a run whose averaging window still "
+          "drifts (the Geweke test of `drift_test`, status `nonstationary`) is set aside too.  "
+          + banding_note(df)
           + replica_failure_note(df) + ":", "",
           failures_table(df), "",
           "Rows excluded by `good_points`: "
@@ -620,10 +680,9 @@ def main() -> int:
           "`current`, the seed-to-seed part that the errors of the estimator since commit "
           f"{ESTIMATOR_FIX} miss; `v0`, what the errors of the estimator before it miss at the "
           "campaign's run length (its deficit on short series and the seed part together; the "
-          "same replicas, the old estimator re-applied to their series).  Every sweep here but "
-          "`replicas-mu0.1` ran before that commit, so this script marks each row's "
-          "`error_estimator` from its code version (git ancestry of the commit) and those rows "
-          "take the `v0` values:", "",
+          "same replicas, the old estimator re-applied to their series).  This script marks "
+          "each row's `error_estimator` from its code version (git ancestry of the commit): "
+          + estimator_note(df) + "  " + n_scaling_note() + ":", "",
           seed_table_md(), "",
           "Pooled points: " + "; ".join(
               f"N = {n}: " + (", ".join(
@@ -635,10 +694,10 @@ def main() -> int:
               f"N = {n}: " + ", ".join(f"{k} {100 * v[0]:.2g} %, {100 * v[1]:.2g} %" for k, v in
                                        free[n].options.get('seed_rel_by_regime', {}).items())
               for n in sizes) + ".", "",
-          "What the honest errors change.  *Before*: the calibration as it was (the runs' own "
-          "errors, `pool_seeds=False, seed_error=None`, without the `replicas-mu0.1` sweep; "
+          "What the honest errors change.  *Before*: the fit on the runs' own errors "
+          "(`pool_seeds=False, seed_error=None`, without the `replicas-mu0.1` sweep; "
           "saved as `data/fits/hookean-vdw-mu0.1-N<N>-own-errors.json`); *+ missing part*: "
-          "the same data with what each run's error misses added (for these `v0` rows the "
+          "the same data with what each run's error misses added (for `v0` rows the "
           "estimator's deficit and the seed part together); *now*: also the replica sweep, "
           "pooled with the seed-1 runs of the same scenes (the fits in "
           "`data/fits/hookean-vdw-mu0.1-N<N>.json`).  Shift in units of the standard error "
