@@ -99,8 +99,9 @@ at N = 500 in the quasistatic regime).  Before the steps, :func:`calibrate` ther
   N = 500; its variance is scaled to each run's N as 1/N (``seed_scale_with_n=True``, the
   default), as replicas at N = 2000 showed (:func:`seed_scatter`).
 
-Runs whose errors come from the estimator before commit b433889 (every ``data/dem`` sweep
-but ``replicas-mu0.1``; their errors of campaign-length runs fall 1.3-1.6x short) are marked
+Runs whose errors come from the estimator before commit b433889 (the first run of the
+project's campaign, kept in ``data/dem_v0``; their errors of campaign-length runs fall 1.3-1.6x
+short; the campaign in ``data/dem`` was rerun with the current one) are marked
 by a dataset column ``error_estimator = "v0"`` (``validation/calibrate_campaign.py`` sets it
 from each row's code version); for them the table's ``v0`` rows give what such an error misses
 in all, measured on the same replicas with the old estimator re-applied.
