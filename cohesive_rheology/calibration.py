@@ -432,15 +432,36 @@ ERROR_ESTIMATORS = ("current", "v0")
 def _table_rel_sd(t) -> dict[tuple[str, str, str, str, str], tuple[float, float]]:
     """(errors, contact, cohesion, regime, quantity) -> (rel_var, N rel_var): the seed-to-seed
     variances of the states measured for one key averaged (unbiased), as they are and times the
-    number of particles of their runs (nan without an ``n_particles`` column)."""
+    number of particles of their runs, ``<N_t s_t^2>`` (states of different N_t may share a key:
+    each is brought to the common constant of s^2 = c / N before the average).  ``N rel_var`` is
+    nan for a key any of whose states lacks ``n_particles`` (or without the column): such an
+    entry is never scaled.
+
+    Raises
+    ------
+    ValueError
+        A table ``n_particles`` that is given but not > 0.
+    """
+    import pandas as pd
+
     if "errors" not in t:
         t = t.assign(errors="current")
     rv = t["rel_var"].astype(float)
-    nv = rv * (t["n_particles"].astype(float) if "n_particles" in t else math.nan)
-    g = t.assign(rel_var=rv, n_rel_var=nv).groupby(
-        ["errors", "contact", "cohesion", "regime", "quantity"])[["rel_var", "n_rel_var"]].mean()
-    return {tuple(str(x) for x in k): (float(v["rel_var"]), float(v["n_rel_var"]))
-            for k, v in g.iterrows()}
+    if "n_particles" in t:
+        nt = t["n_particles"].astype(float)
+        bad = nt[nt.notna() & ~(nt > 0)]
+        if len(bad):
+            raise ValueError(f"seed-to-seed table: n_particles must be > 0 (or empty), got "
+                             f"{sorted(set(bad))}")
+    else:
+        nt = pd.Series(math.nan, index=t.index)
+    keys = ["errors", "contact", "cohesion", "regime", "quantity"]
+    g = t.assign(rel_var=rv, n_rel_var=rv * nt, _no_n=nt.isna()).groupby(keys)
+    mean = g[["rel_var", "n_rel_var"]].mean()
+    no_n = g["_no_n"].any()
+    return {tuple(str(x) for x in k): (float(v["rel_var"]),
+                                       math.nan if no_n[k] else float(v["n_rel_var"]))
+            for k, v in mean.iterrows()}
 
 
 def _regimes(df, ref: ParameterSet) -> np.ndarray:
@@ -475,8 +496,9 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured", *,
         N = 2000, against 2.46 +- 0.51 % from 1/sqrt(N) (``validation/dem_seed_scatter_n.py``,
         ``data/replicas_n2000``).  ``v0`` entries hold the old estimator's deficit as well,
         whose dependence on N was not measured: they are never scaled (at N > N_t this errs on
-        the large side).  Rows without ``n_particles``, and table entries without it, are not
-        scaled.
+        the large side for the seed part).  ``<N_t s_t^2>`` averages the table's states of one
+        entry, each times its own N_t.  Rows without ``n_particles`` (column absent or nan), and
+        table entries any of whose states lacks it, are not scaled.
 
     Returns
     -------
@@ -491,8 +513,8 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured", *,
     Raises
     ------
     ValueError
-        A mapping without an entry for a regime present, a negative value, or a table without
-        any entry for a regime present.
+        A mapping without an entry for a regime present, a negative value, a table without
+        any entry for a regime present, or an ``n_particles`` (row or table) that is not > 0.
     """
     n = len(df)
     reg = _regimes(df, ref) if n else np.array([], dtype=str)
@@ -522,6 +544,9 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured", *,
                 else np.full(n, "none"))
     n_row = (df["n_particles"].to_numpy(float) if "n_particles" in df
              else np.full(n, math.nan))
+    bad_n = sorted(set(n_row[np.isfinite(n_row) & ~(n_row > 0)]))
+    if bad_n:
+        raise ValueError(f"n_particles must be > 0 (or missing), got {bad_n}")
     out_p, out_e = np.zeros(n), np.zeros(n)
     for i in range(n):
         r = str(reg[i])

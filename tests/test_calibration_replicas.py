@@ -346,3 +346,45 @@ def test_seed_part_scales_as_one_over_n():
     assert e["pressure_err"].iloc[1] == pytest.approx(math.hypot(pe[1], sp[0] / 2 * p[1]))
     e_off = cal.replica_errors(d.iloc[:2], BASE, pool_seeds=False, seed_scale_with_n=False)
     assert e_off["pressure_err"].iloc[1] > e["pressure_err"].iloc[1]
+
+
+def test_seed_part_scaling_edge_cases(tmp_path):
+    """_table_rel_sd / seed_scatter with N: states of different N_t in one table entry are
+    averaged as N_t s_t^2 (the constant of s^2 = c / N), an entry with a state lacking N_t is
+    not scaled, a negative mean variance gives 0, a row without N is not scaled, and an
+    n_particles <= 0 (row or table) is refused."""
+    t = cal.load_seed_scatter()
+    cur = (t["errors"] == "current") & (t["contact"] == "hookean") & (t["cohesion"] == "none")
+    qs = t[cur & (t["regime"] == "quasistatic")]
+    rest = t[~(cur & (t["regime"] == "quasistatic"))]
+    p0 = qs[qs.quantity == "pressure"].iloc[0].copy()
+    p1 = p0.copy()
+    p0["rel_var"], p0["n_particles"] = 4e-4, 500      # c = 0.2
+    p1["rel_var"], p1["n_particles"] = 2e-4, 2000     # c = 0.4 -> <c> = 0.3
+    r0 = qs[qs.quantity == "stress_ratio"].iloc[0].copy()
+    r1 = r0.copy()
+    r0["rel_var"], r0["n_particles"] = 1e-4, 500
+    r1["rel_var"], r1["n_particles"] = -3e-4, math.nan   # no N_t: the entry is not scaled
+    path = tmp_path / "seed.csv"
+    pd.concat([rest, pd.DataFrame([p0, p1, r0, r1])]).to_csv(path, index=False)
+    d = frame([row(phi=0.64), row(phi=0.64, seed=2), row(phi=0.64, seed=3)])
+    d["n_particles"] = [500, 2000, math.nan]
+    reg, sp, se = cal.seed_scatter(d, BASE, str(path))
+    assert list(reg) == ["quasistatic"] * 3
+    assert sp[0] == pytest.approx(math.sqrt(0.3 / 500))
+    assert sp[1] == pytest.approx(math.sqrt(0.3 / 2000))
+    assert sp[2] == pytest.approx(math.sqrt(3e-4))        # no N: the plain mean of rel_var
+    assert list(se) == [0.0, 0.0, 0.0]                    # mean rel_var -1e-4 < 0, unscaled
+    # without the column in the table nothing is scaled
+    pd.concat([rest, pd.DataFrame([p0, p1, r0, r1])]).drop(columns="n_particles").to_csv(
+        path, index=False)
+    _, sp2, _ = cal.seed_scatter(d, BASE, str(path))
+    assert sp2 == pytest.approx([math.sqrt(3e-4)] * 3)
+    d["n_particles"] = [500, 0, 2000]
+    with pytest.raises(ValueError, match="n_particles must be > 0"):
+        cal.seed_scatter(d, BASE)
+    p1["n_particles"] = -5
+    pd.concat([rest, pd.DataFrame([p0, p1, r0, r1])]).to_csv(path, index=False)
+    d["n_particles"] = [500, 2000, 2000]
+    with pytest.raises(ValueError, match="n_particles must be > 0"):
+        cal.seed_scatter(d, BASE, str(path))
