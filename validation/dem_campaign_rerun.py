@@ -2,19 +2,26 @@
 
 Every ``data/dem`` sweep but ``replicas-mu0.1`` first ran before commit b433889, with the
 blocking estimator that is biased low on short series (docs/dem.md, "The old estimator"), and
-with an engine 1.4x slower than today's (the blocked pair loop).  On 2026-12-12 the sweeps were
-rerun from their unchanged TOML files (same scenes, seeds, run lengths and stop rules) with the
-code of 8cbe2bc; the old rows are kept in ``data/dem_v0/`` for this comparison.
+with a slower engine (the spring store, cell numbering and list build of 8557b6d-15cc504 and the
+blocked pair loop of f5df3ad came after it; the pair loop alone is x1.4 on frozen states).  On
+2026-12-12 the sweeps were rerun from their TOML files (same scenes, seeds, run lengths and stop
+rules; five TOMLs gained ``transient = "auto"`` entries for the six points that drifted) with
+the code of 8cbe2bc; the old rows are kept in ``data/dem_v0/`` for this comparison.
 
 The same seed gives the same initial packing, but the trajectories part after a few thousand
 steps (the blocked force loop sums in another order: chaos), so an old and a new run of a scene
 are two runs of one state that share their start.  Their difference should be within the
-errors of both, the seed-to-seed part of each included (the table's ``v0`` entry for the old
-run, the ``current`` one for the new, both scaled to N as the calibration does: the same packing
-at the start makes this conservative).  The script prints, per sweep, the rows and their
-status, the CPU time and particle-steps per CPU second old and new, and over the scenes that
-are good in both: the median ratio new / old of p, the new error over the old, and the z-scores
-with and without the seed part.  Writes ``data/dem_campaign_rerun.json``.
+errors of both, the seed-to-seed part of each included as the calibration includes it: each
+row's estimator from its code version (``calibrate_campaign.error_estimator_of``: ``v0`` for
+every old row, ``current`` for every new one), the table's ``current`` entry scaled to the
+row's N as 1/N, the ``v0`` entry unscaled, the regime classified under the Table I set of the
+row's mu.  The shared start makes this conservative.  Only scenes whose key is in both files
+and whose status is ``ok`` in both are compared (the ``transient = "auto"`` reruns have new
+keys); ``replicas-mu0.1`` (run after b433889, not rerun) is never compared.  The script prints,
+per sweep, the rows and their status, the CPU time and particle-steps per CPU second old and
+new, and over the scenes that are good in both: the median ratio new / old of p, the new
+relative error over the old, and the z-scores of p with and without the seed part.  Writes
+``data/dem_campaign_rerun.json``.
 
 Usage::
 
@@ -40,18 +47,39 @@ from cohesive_rheology import calibration as cal  # noqa: E402
 from cohesive_rheology import sweep as sw  # noqa: E402
 from cohesive_rheology.dem.result import code_version  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "validation"))
+from calibrate_campaign import error_estimator_of  # noqa: E402
+
 OLD = ROOT / "data" / "dem_v0"
 NEW = ROOT / "data" / "dem"
 OUT = ROOT / "data" / "dem_campaign_rerun.json"
 
 
-def _seed_rel(df: pd.DataFrame, estimator: str) -> tuple[np.ndarray, np.ndarray]:
+#: sweeps never compared: run after b433889 and not rerun
+NOT_RERUN = ("replicas-mu0.1",)
+
+
+def _seed_rel(df: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """Relative seed-to-seed sd of p and eta of every row, as the calibration adds it: the
+    estimator from the row's code version, the regime under the Table I set of its mu,
+    ``current`` entries scaled to the row's N (calibration.seed_scatter)."""
     d = df.copy()
-    d["error_estimator"] = estimator
+    d["error_estimator"] = [error_estimator_of(v) for v in d["code_version"]]
     if "bond" not in d:
         d["bond"] = 0.0
-    _, sp, se = cal.seed_scatter(d, cr.parameter_set("hookean-vdw", 0.1))
+    sp, se = np.zeros(len(d)), np.zeros(len(d))
+    mus = d["mu"].astype(float).to_numpy()
+    for mu in sorted(set(mus)):
+        sel = np.isclose(mus, mu)
+        _, sp[sel], se[sel] = cal.seed_scatter(d[sel], cr.parameter_set("hookean-vdw", mu))
     return sp, se
+
+
+def _side(m: pd.DataFrame, cols, suffix: str, other) -> pd.DataFrame:
+    """One side of ``old.merge(new, on="key", suffixes=("_old", "_new"))`` with its own column
+    names: a column of both frames carries the suffix, one of this frame only does not."""
+    return pd.DataFrame({c: m[c + suffix] if (c != "key" and c in other) else m[c]
+                         for c in cols}, index=m.index)
 
 
 def _z(a: pd.Series, ea: pd.Series, b: pd.Series, eb: pd.Series) -> np.ndarray:
@@ -66,20 +94,25 @@ def compare() -> dict:
     for f in sorted(glob.glob(str(OLD / "*.csv"))):
         name = Path(f).stem
         nf = NEW / f"{name}.csv"
+        if name in NOT_RERUN:
+            print(f"{name}: not rerun, skipped")
+            continue
         if not nf.exists():
             print(f"{name}: no new CSV, skipped")
             continue
         old, new = pd.read_csv(f), pd.read_csv(nf)
         co, cn = sw.campaign_cost(old), sw.campaign_cost(new)
-        for k, c, w in (("old", co, old), ("new", cn, new)):
+        for k, c in (("old", co), ("new", cn)):
             tot[f"{k}_cpu"] += c["cpu_time"]
             tot[f"{k}_ps"] += c["particle_steps"]
         m = old.merge(new, on="key", suffixes=("_old", "_new"))
         good = m[(m["status_old"] == "ok") & (m["status_new"] == "ok")]
-        sp_o, se_o = _seed_rel(good.rename(columns=lambda c: c[:-4] if c.endswith("_old") else c)
-                               [[c for c in old.columns]], "v0")
-        sp_n, se_n = _seed_rel(good.rename(columns=lambda c: c[:-4] if c.endswith("_new") else c)
-                               [[c for c in new.columns]], "current")
+        g_old = _side(good, old.columns, "_old", set(new.columns))
+        g_new = _side(good, new.columns, "_new", set(old.columns))
+        est_old = sorted({error_estimator_of(v) for v in g_old["code_version"]})
+        est_new = sorted({error_estimator_of(v) for v in g_new["code_version"]})
+        sp_o, se_o = _seed_rel(g_old)
+        sp_n, se_n = _seed_rel(g_new)
         po, pn = good["pressure_old"], good["pressure_new"]
         eo, en = good["pressure_err_old"], good["pressure_err_new"]
         z_own = _z(po, eo, pn, en)
@@ -99,6 +132,7 @@ def compare() -> dict:
             "particle_steps_per_cpu_s_old": co["particle_steps_per_cpu_s"],
             "particle_steps_per_cpu_s_new": cn["particle_steps_per_cpu_s"],
             "matched_good": len(good),
+            "error_estimator_old": est_old, "error_estimator_new": est_new,
             "p_ratio_median": float(np.median(pn / po)) if len(good) else math.nan,
             "rel_err_ratio_median": (float(np.median(en / pn / (eo / po))) if len(good)
                                      else math.nan),
@@ -151,11 +185,22 @@ def compare() -> dict:
     return out
 
 
+def _finite(x):
+    """nan -> None (null), so that the file is strict JSON."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_finite(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
 def main() -> int:
     if not any(OLD.glob("*.csv")):
         raise SystemExit(f"no old rows in {OLD}")
     out = compare()
-    OUT.write_text(json.dumps(out, indent=1) + "\n")
+    OUT.write_text(json.dumps(_finite(out), indent=1, allow_nan=False) + "\n")
     print(f"wrote {OUT.relative_to(ROOT)}")
     return 0
 
