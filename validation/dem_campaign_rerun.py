@@ -15,7 +15,8 @@ errors of both, the seed-to-seed part of each included as the calibration includ
 row's estimator from its code version (``calibrate_campaign.error_estimator_of``: ``v0`` for
 every old row, ``current`` for every new one), the table's ``current`` entry scaled to the
 row's N as 1/N, the ``v0`` entry unscaled, the regime classified under the Table I set of the
-row's mu.  The shared start makes this conservative.  Only scenes whose key is in both files
+row's mu.  The shared start makes the test lenient (the part of the seed-to-seed scatter
+that the initial packing fixes cancels in the difference, while the denominator counts it).  Only scenes whose key is in both files
 and whose status is ``ok`` in both are compared (the ``transient = "auto"`` reruns have new
 keys); ``replicas-mu0.1`` (run after b433889, not rerun) is never compared.  The script prints,
 per sweep, the rows and their status, the CPU time and particle-steps per CPU second old and
