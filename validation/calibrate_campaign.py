@@ -115,7 +115,8 @@ def dataset():
 
 
 def cost_table(df: pd.DataFrame) -> tuple[str, dict]:
-    lines = ["| sweep | rows | ok | failed | CPU s | particle-steps | particle-steps / CPU s |",
+    lines = ["| sweep | rows | ok | not ok (failed, nonstationary) | CPU s | particle-steps | "
+             "particle-steps / CPU s |",
              "|---|---|---|---|---|---|---|"]
     tot = {"rows": 0, "ok": 0, "failed": 0, "cpu": 0.0, "ps": 0.0}
     for name, g in df.groupby("sweep"):
@@ -266,7 +267,8 @@ def completion_rows(comp: cal.CalibrationResult, base: cr.ParameterSet) -> list[
                           "describe our phi_c data: a rough value")
         if r["name"] == "alpha_inert" and base.mu != 0.1:
             r["note"] += ("; N = 500 runs (at mu = 0.1 the N = 500 and N = 2000 completions "
-                          "agree, docs/calibration.md)")
+                          "agree; a size bias through Table I's phi_c is not tested at this mu, "
+                          "docs/calibration.md)")
     return rows
 
 
@@ -319,8 +321,12 @@ def completion_table(comps: dict) -> str:
 
 
 def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult,
-                       n_c: int) -> str:
-    """Why N = 500 inertial runs are enough for alpha_inert with Table I's phi_c held."""
+                       n_c: int, free_small: dict[float, cal.CalibrationResult],
+                       comps: dict[float, cal.CalibrationResult], df: pd.DataFrame) -> str:
+    """Does holding Table I's phi_c bias the alpha_inert completions?  Written from the data:
+    the offsets phi_c(free N = 500 inertial fit) - phi_c(Table I) per mu, the mu = 0.1
+    completion repeated on the N = 500 runs, and what such an offset would do to
+    (phi_c - phi)^chi at the points the mu = 0.3, 0.5 completions select."""
     if "inertial" not in comp.steps or "inertial" not in check.steps:
         return ""
     v1, e1 = comp.steps["inertial"].values["alpha_inert"], comp.steps["inertial"].stderr[
@@ -328,16 +334,55 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
     v0, e0 = check.steps["inertial"].values["alpha_inert"], check.steps["inertial"].stderr[
         "alpha_inert"]
     d = (v0 - v1) / math.hypot(e0, e1)
-    return ("System size of the alpha_inert completions: holding Table I's phi_c while the "
-            "N = 500 runs have a finite-size phi_c about 0.003 lower could bias alpha_inert, so "
-            "the mu = 0.1 completion was repeated on the N = 500 runs alone: alpha_inert = "
-            f"{cal._fmt(v0, e0)[0]} ± {cal._fmt(v0, e0)[1]} ({check.steps['inertial'].n_points} "
-            f"points) against {cal._fmt(v1, e1)[0]} ± {cal._fmt(v1, e1)[1]} at N = {n_c} "
-            f"({d:+.1f} combined errors).  The shift is harmless here (the selected points sit "
-            "0.01-0.06 below phi_c, where 0.003 changes (phi_c - phi)^chi less than the noise), "
-            "and the N = 500 free fits shift phi_c by the same amount at mu = 0.3 and less at "
-            "mu = 0.5, so the mu = 0.3 and 0.5 completions use the existing N = 500 inertial "
-            "runs and spend the CPU on the N = 2000 runs at phi_c instead.")
+    offs: dict[float, tuple[float, float]] = {}
+    for mu, f in sorted(free_small.items()):
+        if "inertial" not in f.steps or "phi_c" not in f.steps["inertial"].varied:
+            continue
+        st, t = f.steps["inertial"], cr.parameter_set("hookean-vdw", mu)
+        offs[mu] = (st.values["phi_c"] - t.phi_c,
+                    math.hypot(st.stderr["phi_c"], t.uncertainties.get("phi_c", 0.0)))
+
+    def z0(x: float, nd: int) -> float:  # no "-0.0000"
+        return 0.0 if round(x, nd) == 0 else x
+
+    txt = ("System size of the alpha_inert completions: they hold Table I's phi_c, while the free "
+           "fits of our N = 500 inertial runs put phi_c at "
+           + ", ".join(f"{z0(o, 4):+.4f} ± {e:.4f} (mu = {mu:g}, {z0(o / e, 1):+.1f} combined "
+                       "errors)" for mu, (o, e) in offs.items())
+           + " from it.  The mu = 0.1 completion repeated on the N = 500 runs alone gives "
+           f"alpha_inert = {cal._fmt(v0, e0)[0]} ± {cal._fmt(v0, e0)[1]} "
+           f"({check.steps['inertial'].n_points} points) against {cal._fmt(v1, e1)[0]} ± "
+           f"{cal._fmt(v1, e1)[1]} at N = {n_c} ({z0(d, 1):+.1f} combined errors)")
+    if 0.1 in offs and abs(offs[0.1][0]) < offs[0.1][1]:
+        txt += (": no size effect at mu = 0.1, where the N = 500 runs show no offset of phi_c "
+                "either")
+    min_r = min((abs(free_small[mu].steps["inertial"].correl.get("phi_c", {}).get(k, 0.0))
+                 for mu in offs for k in ("chi", "alpha_inert")), default=math.nan)
+    parts = []
+    for mu in sorted(m for m in comps if m != 0.1 and m in offs):
+        st = comps[mu].steps.get("inertial")
+        if st is None or not st.points:
+            continue
+        t = cr.parameter_set("hookean-vdw", mu)
+        pts = df.loc[list(st.points)]
+        gap = t.phi_c - pts["phi"].astype(float).to_numpy()
+        # the model's (phi_c - phi)^chi with phi_c moved by the free fit's offset, over Table I's
+        rel = np.abs(((gap + offs[mu][0]) / gap) ** t.chi - 1.0)
+        perr = np.median(pts["pressure_err"].astype(float) / pts["pressure"].astype(float))
+        parts.append(f"mu = {mu:g}: {len(gap)} points {gap.min():.3f}-{gap.max():.3f} below "
+                     f"phi_c, changed by {100 * rel.min():.0f}-{100 * rel.max():.0f} % against "
+                     f"errors of {100 * perr:.1f} % (median), reduced chi-square of the "
+                     f"completion {st.redchi:.2g}")
+    if parts:
+        txt += (".  The mu = 0.3 and 0.5 completions use N = 500 inertial runs (the CPU went to "
+                "the N = 2000 runs at phi_c); a phi_c moved by the free fit's offset would change "
+                "(phi_c - phi)^chi at their points as follows ("
+                + "; ".join(parts) + ").  The free fits' phi_c correlates with chi and "
+                f"alpha_inert (|r| >= {min_r:.2f}), so the offsets may be noise rather than a "
+                "finite-size shift; until N = 2000 inertial runs at mu = 0.3 and 0.5 test them, "
+                "these two alpha_inert values may carry a size bias that their errors do not "
+                "include")
+    return txt + "."
 
 
 def plateau_check(df: pd.DataFrame) -> str:
@@ -349,7 +394,8 @@ def plateau_check(df: pd.DataFrame) -> str:
               & (good["gamma_hat"].astype(float) <= 0.1 * np.sqrt(good["bond"].astype(float)))]
     out = []
     near: dict[int, list[float]] = {}
-    for (mu, phi, bo, n), g in co.groupby(["mu", "phi", "bond", "n_particles"]):
+    far: list[float] = []
+    for (coh, mu, phi, bo, n), g in co.groupby(["cohesion", "mu", "phi", "bond", "n_particles"]):
         if g["gamma_hat"].nunique() < 2:
             continue
         g = g.sort_values("gamma_hat")
@@ -361,9 +407,11 @@ def plateau_check(df: pd.DataFrame) -> str:
                                lo["pressure_err"] / lo["pressure"])
             if hi["gamma_hat"] <= 0.35 * 0.1 * math.sqrt(bo):
                 near.setdefault(int(n), []).append(r)
+            else:
+                far.append(r)
             cells.append(f"{hi['gamma_hat']:g} ({hi['gamma_hat'] / (0.1 * math.sqrt(bo)):.2g}): "
                          f"{r:.3f} ± {e:.3f}")
-        out.append(f"| {mu:g} | {phi:g} | {bo:g} | {int(n)} | {lo['gamma_hat']:g} | "
+        out.append(f"| {coh} | {mu:g} | {phi:g} | {bo:g} | {int(n)} | {lo['gamma_hat']:g} | "
                    f"{'; '.join(cells)} |")
     if not out:
         return ""
@@ -373,11 +421,13 @@ def plateau_check(df: pd.DataFrame) -> str:
                       "ratios range over "
                       + ", ".join(f"{min(v):.2f}-{max(v):.2f} at N = {k}" for k, v in
                                   sorted(near.items()))
-                      + "; closer to the transition p rises by 10-30 %.  The fits go through the "
+                      + (f"; closer to the transition p rises by {100 * (min(far) - 1):.0f}-"
+                         f"{100 * (max(far) - 1):.0f} %" if far else "")
+                      + ".  The fits go through the "
                       "blend of Eq. (10), so this intermediate share is modelled, not ignored:",
                       "",
-                      "| mu | phi | Bo* | N | lowest gamma_hat | gamma_hat (/ alpha_4 sqrt(Bo*)):"
-                      " p / p(lowest) |", "|---|---|---|---|---|---|",
+                      "| cohesion | mu | phi | Bo* | N | lowest gamma_hat | gamma_hat (/ alpha_4 "
+                      "sqrt(Bo*)): p / p(lowest) |", "|---|---|---|---|---|---|---|",
                       *out])
 
 
@@ -573,7 +623,7 @@ def main() -> int:
           "(6) alpha_3, alpha_4 of Eq. (19).  Pressures are fitted as log p.",
           "3. Point selection: a point enters the fit of a term when that term carries at least "
           "80 % of the blended pressure (Eq. 10) under the current parameters "
-          "(`calibration.regime_shares`); failed and inhomogeneous runs never enter.  By "
+          "(`calibration.regime_shares`); failed, inhomogeneous and nonstationary runs never enter.  By "
           "default the selected points are fitted through the blend with the other constants "
           "held (two passes), because the pure-term fit of Appendix B is biased by the up to "
           "20 % share of the other terms (on synthetic data it returns alpha_coh1 15 % low, "
@@ -652,7 +702,8 @@ def main() -> int:
           "phi_c and larger fluctuations, which is why our phi_c is fitted, not taken from "
           "Table I.", "",
           plateau_check(df), "",
-          "Failed runs (recorded, excluded from every fit).  The Appendix A check "
+          "Runs not ok (failed or nonstationary; recorded, excluded from every fit).  The "
+          "Appendix A check "
           "(`cohesive_rheology.dem.result.homogeneity`) fails a run whose time-averaged velocity "
           "profile deviates from the linear one by more than 0.08 (rms, in units of gdot H) or "
           "whose phi profile varies by more than 8 %; a run whose averaging window still "
@@ -722,7 +773,9 @@ def main() -> int:
           "`data/fits/hookean-vdw-mu<mu>-rows.csv`); with them every Hookean + vdW closure "
           "works at mu = 0.1, 0.3 and 0.5.", "",
           completion_table(comps), "",
-          completion_n_check(comps[0.1], check500, n_c), ""]
+          completion_n_check(comps[0.1], check500, n_c,
+                             {**({0.1: free[500]} if 500 in free else {}), **by_mu}, comps, df),
+          ""]
     if by_mu:
         md += ["### phi_c(mu) and the free fits at mu = 0.3, 0.5", "",
                "Free fits at the other friction coefficients (nothing held but the constants of "
