@@ -294,6 +294,10 @@ def test_committed_inhomogeneous_runs_are_failed_and_never_fitted(files, mu, ste
     bad = not_ok[not_ok["failure"].astype(str).str.startswith("inhomogeneous shear (Appendix A)")]
     assert len(bad) >= 1
     assert set(not_ok["status"]) <= {"failed", "nonstationary"}
+    # in these files every failed run is a banded one, every other not-ok run a drifting one
+    assert set(bad.index) == set(not_ok.index[not_ok["status"] == "failed"])
+    assert not_ok.loc[not_ok["status"] == "nonstationary", "failure"].astype(str).str.startswith(
+        "averages still drift").all()
     # recorded with its reason and the Appendix A measures that triggered it
     assert (bad["homogeneous"].astype(str).str.lower() == "false").all()
     assert ((bad["homogeneity_velocity"] > HOMOGENEITY_VELOCITY_TOL)
