@@ -43,13 +43,16 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.optimize import brentq
 from scipy.signal import lfilter
 
 from cohesive_rheology.dem import Scene
 from cohesive_rheology.dem.result import (
     DRIFT_ALPHA,
+    DRIFT_ERR_LOGVAR,
     DRIFT_FIRST,
     DRIFT_LAST,
+    DRIFT_MIN_DOF,
     MSER_BATCH,
     check_due,
     choose_window,
@@ -74,27 +77,98 @@ def ar1(n: int, tau_int: float, rng: np.random.Generator) -> np.ndarray:
     return lfilter([1.0], [1.0, -a], e)[2000:]
 
 
+def ar2_coef(tau_int: float, omega: float) -> tuple[float, float]:
+    """AR(2) ``y_t = a1 y_{t-1} + a2 y_{t-2} + e_t`` with complex roots ``r exp(+-i w)``,
+    ``w = omega / T``, ``T = -1 / ln r``: a damped oscillation ``rho(t) ~ r^t cos(w t + c)``
+    (anticorrelated lobe), with ``r`` chosen so that the integrated time is ``tau_int``."""
+    def tint(r: float) -> float:
+        w = -omega * math.log(r)
+        a1, a2 = 2.0 * r * math.cos(w), -r * r
+        g0 = (1.0 - a2) / ((1.0 + a2) * ((1.0 - a2) ** 2 - a1**2))
+        return 1.0 / (1.0 - a1 - a2) ** 2 / g0
+
+    r = brentq(lambda r: tint(r) - tau_int, 0.05, 0.99999)
+    w = -omega * math.log(r)
+    return 2.0 * r * math.cos(w), -r * r
+
+
+def ar2(n: int, tau_int: float, rng: np.random.Generator, omega: float = 1.0) -> np.ndarray:
+    """Stationary unit-variance AR(2) series (:func:`ar2_coef`), burnt in."""
+    a1, a2 = ar2_coef(tau_int, omega)
+    g0 = (1.0 - a2) / ((1.0 + a2) * ((1.0 - a2) ** 2 - a1**2))
+    e = rng.standard_normal(n + 4000)
+    return lfilter([1.0], [1.0, -a1, -a2], e)[4000:] / math.sqrt(g0)
+
+
+def exact_delta_sd(process: str, n: int, tau_int: float, sigma: float) -> float:
+    """Exact sd of ``mean(last 50 %) - mean(first 10 %)`` for the stationary process."""
+    t = np.arange(n, dtype=float)
+    if process == "ar1":
+        rho = ((tau_int - 1.0) / (tau_int + 1.0)) ** t
+    else:
+        a1, a2 = ar2_coef(tau_int, float(process.split("=")[1]))
+        rho = np.empty(n)
+        rho[0], rho[1] = 1.0, a1 / (1.0 - a2)
+        for k in range(2, n):
+            rho[k] = a1 * rho[k - 1] + a2 * rho[k - 2]
+
+    def s(m: int) -> float:  # sum_{i,j < m} rho(|i - j|)
+        return float(m + 2.0 * np.sum((m - t[1:m]) * rho[1:m])) if m > 0 else 0.0
+
+    a, nb = max(1, round(DRIFT_FIRST * n)), max(1, round(DRIFT_LAST * n))
+    b = n - nb
+    cov = 0.5 * (s(n) - s(b) - s(n - a) + s(b - a))
+    return sigma * math.sqrt(s(a) / a**2 + s(nb) / nb**2 - 2.0 * cov / (a * nb))
+
+
 # ------------------------------------------------------------------------------ synthetic
+FALSE_ALARM_CASES = [("ar1", 240, 30.0), ("ar1", 300, 20.0), ("ar1", 1000, 20.0), ("ar1", 1000, 5.0),
+                     ("ar1", 120, 30.0), ("ar1", 600, 20.0), ("ar1", 1000, 10.0)]
+# the second correlation structure, not used to set DRIFT_ERR_LOGVAR / DRIFT_MIN_DOF
+FALSE_ALARM_CASES += [(f"ar2 omega={om:g}", n, tau) for om in (1.0, 2.0)
+                      for n, tau in ((240, 30.0), (300, 20.0), (1000, 20.0), (1000, 5.0))]
+
+
 def synthetic(n_seeds: int) -> dict:
     done = json.loads(PARTIAL.read_text()) if PARTIAL.exists() else {}
     out: dict = {"false_alarm": done.get("false_alarm", []), "decay": done.get("decay", [])}
-    have = {(r["n"], r["tau_int"]) for r in out["false_alarm"]}
-    for n, tau in ((240, 30.0), (300, 20.0), (1000, 20.0), (1000, 5.0)):
-        if (n, tau) in have:
+    have = {(r.get("process", "ar1"), r["n"], r["tau_int"]) for r in out["false_alarm"]}
+    sig = 0.05
+    for proc, n, tau in FALSE_ALARM_CASES:
+        if (proc, n, tau) in have:
             continue
-        rng = np.random.default_rng(1000 + n + int(tau))
-        tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(n_seeds)]
+        rng = np.random.default_rng(1000 + n + int(tau) + (0 if proc == "ar1" else 7 * len(proc)))
+        if proc == "ar1":
+            gen = lambda: ar1(n, tau, rng)  # noqa: E731
+        else:
+            om = float(proc.split("=")[1])
+            gen = lambda: ar2(n, tau, rng, om)  # noqa: E731
+        tests = [drift_test(1.0 + sig * gen()) for _ in range(n_seeds)]
         z = np.array([t.z for t in tests])
         rate = float(np.mean([t.stationary is False for t in tests]))
+        exact = exact_delta_sd(proc, n, tau, sig)
+        ratio = np.array([t.delta_err for t in tests]) / exact
+        n_eff = np.array([t.n_eff for t in tests])
         out["false_alarm"].append({
-            "n": n, "tau_int": tau, "correlation_times": n / tau, "seeds": n_seeds,
-            "rate": rate, "rate_err": math.sqrt(rate * (1 - rate) / n_seeds),
+            "process": proc, "n": n, "tau_int": tau, "correlation_times": n / tau,
+            "seeds": n_seeds, "rate": rate, "rate_err": math.sqrt(rate * (1 - rate) / n_seeds),
             "nominal": DRIFT_ALPHA,
             "rate_at_gaussian_3sigma": float(np.mean(np.abs(z) > 3.0)),
             "median_z_crit": float(np.median([t.z_crit for t in tests])),
-            "robust_sd_z": float(np.median(np.abs(z)) / 0.6745), "sd_z": float(z.std())})
+            "median_dof": float(np.median([t.dof for t in tests])),
+            "robust_sd_z": float(np.median(np.abs(z)) / 0.6745), "sd_z": float(z.std()),
+            # how well the fitted error is determined: err / exact sd of delta, its scatter
+            # in logs, and n_eff Var(ln err), which sets DRIFT_ERR_LOGVAR (AR(1) cases)
+            "exact_delta_sd": exact,
+            "err_ratio_q01_q05_q50_q95": [float(q) for q in np.percentile(ratio, [1, 5, 50, 95])],
+            "sd_ln_err": float(np.log(ratio).std()),
+            "median_n_eff": float(np.median(n_eff)),
+            "n_eff_var_ln_err": float(np.median(n_eff) * np.log(ratio).var()),
+            "flagged_err_ratio_median": float(np.median(ratio[[t.stationary is False for t in tests]]))
+            if rate > 0 else None})
         PARTIAL.write_text(json.dumps(out, indent=1))
-        print(f"false alarms, {n / tau:.0f} correlation times: {rate:.3f}", flush=True)
+        print(f"false alarms, {proc}, {n / tau:.0f} correlation times: {rate:.4f} "
+              f"(n_eff Var(ln err) {out['false_alarm'][-1]['n_eff_var_ln_err']:.2f})", flush=True)
     have = {(r["amplitude"], r["decay_samples"]) for r in out["decay"]}
     n, tau, sig = 1000, 10.0, 0.05
     for amp, t_dec in ((0.3, 50.0), (0.1, 50.0), (0.3, 20.0), (0.05, 100.0)):
@@ -105,13 +179,14 @@ def synthetic(n_seeds: int) -> dict:
         bias = amp * t_dec * np.exp(-d / t_dec) * (1 - np.exp(-m / t_dec)) / m
         d_opt = int(d[np.argmin(bias**2 + sig**2 * tau / m)])
         rng = np.random.default_rng(7 + int(100 * amp) + int(t_dec))
-        flagged, cuts, dev_fixed, dev_auto, still = [], [], [], [], []
+        flagged, cuts, dev_fixed, dev_auto, still, zs = [], [], [], [], [], []
         s = np.arange(n) * 0.01
         for _ in range(max(n_seeds // 10, 40)):
             x = 1.0 + amp * np.exp(-np.arange(n) / t_dec) + sig * ar1(n, tau, rng)
             fx = choose_window(s, x, x, transient_strain=0.0)
             au = choose_window(s, x, x, transient_strain=0.0, transient="auto")
             flagged.append(fx.drift_pressure.stationary is False)
+            zs.append((fx.drift_pressure.z, fx.drift_pressure.z_crit))
             if au.truncated:
                 cuts.append(au.start)
                 still.append(au.drift_pressure.stationary is False)
@@ -120,6 +195,8 @@ def synthetic(n_seeds: int) -> dict:
         out["decay"].append({
             "amplitude": amp, "decay_samples": t_dec, "n": n, "tau_int": tau, "noise_sd": sig,
             "seeds": len(flagged), "flagged": float(np.mean(flagged)),
+            "median_z": float(np.median([z for z, _ in zs])),
+            "median_z_crit": float(np.median([c for _, c in zs])),
             "mse_optimal_cut": d_opt, "mser_cut_median": float(np.median(cuts)) if cuts else None,
             "mser_cut_p05_p95": [float(np.percentile(cuts, 5)), float(np.percentile(cuts, 95))]
             if cuts else None,
@@ -262,7 +339,15 @@ def main(argv: list[str] | None = None) -> int:
                     help="keep the synthetic part of an existing data/dem_transient.json")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
-    old = json.loads(OUT.read_text()) if args.reuse_synthetic and OUT.exists() else None
+    prev = json.loads(OUT.read_text()) if OUT.exists() else None
+    old = prev if args.reuse_synthetic else None
+    # the synthetic results of the test before its degrees of freedom were changed
+    # (nu = n_eff - 1 up to code version 0.1.0+git.4ae811e), kept for comparison
+    before = (prev or {}).get("synthetic_before_dof_change")
+    if before is None and prev is not None and "critical" in prev.get("drift_test", {}) \
+            and "n_eff - 1" in prev["drift_test"]["critical"]:
+        before = {"code_version": prev.get("synthetic_code_version"),
+                  "critical": prev["drift_test"]["critical"], **prev["synthetic"]}
     if old is not None:
         syn = old["synthetic"]
         syn_wall = old["wall_time_s"]["synthetic"]
@@ -276,7 +361,10 @@ def main(argv: list[str] | None = None) -> int:
     meta = {
         "script": "validation/dem_transient.py",
         "code_version": code_version(),
-        "drift_test": {"alpha": DRIFT_ALPHA, "critical": "Student t, nu = n_eff - 1 of the reference",
+        "drift_test": {"alpha": DRIFT_ALPHA,
+                       "critical": f"Student t, nu = max(n_eff / (2 x {DRIFT_ERR_LOGVAR:g}), "
+                                   f"{DRIFT_MIN_DOF:g}) of the reference",
+                       "err_logvar": DRIFT_ERR_LOGVAR, "min_dof": DRIFT_MIN_DOF,
                        "first": DRIFT_FIRST, "last": DRIFT_LAST,
                        "reference": "window after its first 10 %, quadratic trend removed, detrended blocking expectation"},
         "mser_batch": MSER_BATCH,
@@ -286,6 +374,7 @@ def main(argv: list[str] | None = None) -> int:
         "auto_emulation": {"strain": 4.0, "average_strain": 2.0, "max_strain": 12.0},
         "synthetic": syn,
         "synthetic_code_version": syn_version,
+        "synthetic_before_dof_change": before,
         "replicas": rep,
         "wall_time_s": {"synthetic": syn_wall, "replicas": time.perf_counter() - t1},
         "machine": platform.node(), "python": platform.python_version(),

@@ -173,8 +173,8 @@ def _block_means(y: np.ndarray, length: int, blocks: int) -> np.ndarray:
 
 
 def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
-               integrated: float, oscillating: bool = False, detrended: int = 0
-               ) -> tuple[float, float, tuple[float, float, float]]:
+               integrated: float, oscillating: bool = False, detrended: int = 0,
+               stretch: bool = True) -> tuple[float, float, tuple[float, float, float]]:
     """Standard error from a correlation model fitted to the blocking curve.
 
     For a stationary series with autocovariance ``c(t) = sigma^2 rho(t)`` the blocking
@@ -213,7 +213,7 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
     w = np.sqrt((bs - 1.0) / 2.0)
     var0 = float(x.var(ddof=1))
     t_max = max(n / 4.0, 1.0)
-    free_beta = ls.size >= 5
+    free_beta = stretch and ls.size >= 5
     osc = oscillating and ls.size >= 6
 
     def shape(p: np.ndarray) -> tuple[float, float, float]:
@@ -433,6 +433,17 @@ DRIFT_FIRST = 0.1
 DRIFT_LAST = 0.5
 #: Degree of the polynomial trend removed from the reference part before its error is fitted.
 DRIFT_DETREND = 2
+#: ``n_eff Var(ln delta_err / sd(delta))`` of :func:`drift_test`'s fitted error: its relative
+#: scatter from window to window.  Measured on stationary AR(1) series 4-200 correlation times
+#: long (500 seeds each): 2.2-3.4 (``validation/dem_transient.py``: ``n_eff_var_ln_err`` in ``data/dem_transient.json``);
+#: on a damped oscillation (AR(2)) 1.8-2.2.  It sets the degrees of freedom of the test,
+#: ``nu = n_eff / (2 DRIFT_ERR_LOGVAR)`` (Satterthwaite: ``nu = 2 / Var(ln err^2)``).
+DRIFT_ERR_LOGVAR = 3.0
+#: Fewest degrees of freedom of :func:`drift_test` (critical z at most 6.6): the lower tail of
+#: the fitted error, the one that makes false alarms, is never heavier than that of Student's t
+#: with 4 degrees of freedom (measured 1 % quantile of ``delta_err / sd(delta)``: 0.27-0.35 for
+#: AR(1) windows 4-8 correlation times long; 0.27 for ``sqrt(chi2_4 / 4)``).
+DRIFT_MIN_DOF = 4.0
 #: Batch size (samples) of the MSER truncation rule (MSER-5, White et al. 2000).
 MSER_BATCH = 5
 #: Transient modes of ``run`` and :func:`choose_window`.
@@ -460,9 +471,12 @@ class DriftTest:
         ``|z| <= z_crit``; None when the window cannot be tested (fewer than 16 samples, or
         non-finite ones).
     dof : float
-        Degrees of freedom of the error, ``n_eff - 1`` of the reference part (at least 1).
+        Degrees of freedom of the error, ``n_eff / (2 DRIFT_ERR_LOGVAR)`` (``n_eff / 6``; at
+        least :data:`DRIFT_MIN_DOF`): how well the fitted error is itself determined.
     z_crit : float
         The critical value used, ``t_{1 - alpha/2}(dof)``.
+    n_eff : float
+        Independent samples of the reference under the fitted model, ``(n - a)^2 / S(n - a)``.
     """
 
     delta: float
@@ -473,6 +487,7 @@ class DriftTest:
     stationary: bool | None
     dof: float = math.nan
     z_crit: float = math.nan
+    n_eff: float = math.nan
 
 
 def _pair_sums(corr: tuple[float, float, float], lengths: np.ndarray, n: int) -> np.ndarray:
@@ -583,10 +598,14 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     z = delta / err if err > 0 else (0.0 if delta == 0 else math.copysign(math.inf, delta))
     from scipy.stats import t as student_t
 
-    dof = max(float(n_eff) - 1.0, 1.0)
+    # the error is itself fitted, and poorly determined in short windows: Satterthwaite's
+    # nu = 2 / Var(ln err^2) with the measured Var(ln err) = DRIFT_ERR_LOGVAR / n_eff, not
+    # n_eff - 1 (which treats err as well determined as the variance of n_eff samples)
+    dof = max(float(n_eff) / (2.0 * DRIFT_ERR_LOGVAR), DRIFT_MIN_DOF)
     z_crit = float(student_t.ppf(1.0 - 0.5 * alpha, dof))
     pval = float(2.0 * student_t.sf(abs(z), dof))
-    return DriftTest(delta, err, float(z), rel, pval, bool(abs(z) <= z_crit), dof, z_crit)
+    return DriftTest(delta, err, float(z), rel, pval, bool(abs(z) <= z_crit), dof, z_crit,
+                     float(n_eff))
 
 
 def mser_truncation(x: np.ndarray, *, batch: int = MSER_BATCH, max_frac: float = 0.5) -> int:
