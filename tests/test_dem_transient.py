@@ -56,21 +56,21 @@ def test_pair_sums_give_the_exact_covariance_of_two_segment_means():
         m**2 * _kww_var_of_means(*corr[:2], np.array([m]), n, corr[2])[0], rel=1e-12)
 
 
-@pytest.mark.parametrize("n, tau, max_rate", [(300, 20.0, 0.05), (1000, 10.0, 0.02)])
+@pytest.mark.parametrize("n, tau, max_rate", [(300, 20.0, 0.012), (1000, 10.0, 0.012)])
 def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
     # 15 and 100 correlation times.  Nominal rate 0.27 % (3 sigma, Student's t with
-    # n_eff - 1 degrees of freedom); the error the drift is measured against is itself
-    # fitted, so short windows have heavier tails: 2.7 % at 15 and 1.1 % at 50 correlation
-    # times in data/dem_transient.json (validation/dem_transient.py); here 1.6 % and 0.4 %.
-    # A naive error (no correlation) would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of
-    # ~40 %.
+    # nu = max(n_eff / 6, 4) degrees of freedom, for the scatter of the fitted error; with
+    # nu = n_eff - 1 these seeds gave 1.6 % and 0.4 %, data/dem_transient.json 2.7 % at 15
+    # correlation times); now 0 of 250 in both (0.3 % at 15 in data/dem_transient.json).
+    # The bound, 3 of 250, is 2x nominal plus 2.5 binomial sd.  A naive error (no
+    # correlation) would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
     rng = np.random.default_rng(11)
     tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(250)]
     z = np.array([t.z for t in tests])
     rate = float(np.mean([t.stationary is False for t in tests]))
     assert rate <= max_rate, rate
     assert all((abs(t.z) <= t.z_crit) == t.stationary for t in tests)
-    assert all(t.z_crit >= 3.0 and t.dof >= 1 for t in tests)  # t quantile >= Gaussian
+    assert all(t.z_crit >= 3.0 and t.dof >= 4 for t in tests)  # t quantile >= Gaussian
     robust_sd = float(np.median(np.abs(z)) / 0.6745)  # measured 1.07 and 1.02
     assert 0.85 < robust_sd < 1.25, robust_sd
     # the exact sd of delta for AR(1) (rho(t) = a^t = exp(-t/T)) from the same pair sums:
@@ -89,8 +89,11 @@ def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
 
 
 def test_exponential_decay_is_flagged_and_truncated_near_the_mse_optimum():
-    # x = 1 + A exp(-t/T) + sigma AR(1): every seed must be flagged, and the MSER-5 cut must lie
-    # near d_opt, the truncation minimising bias^2 + variance of the remaining mean (known here)
+    # x = 1 + A exp(-t/T) + sigma AR(1): (nearly) every seed must be flagged, and the MSER-5 cut
+    # must lie near d_opt, the truncation minimising bias^2 + variance of the remaining mean
+    # (known here).  Since the degrees of freedom reflect the scatter of the fitted error
+    # (nu = n_eff / 6, not n_eff - 1), 39 of these 40 seeds are flagged (z = -4.1 against a
+    # critical 4.4 in the other; 100 of 100 in data/dem_transient.json); all have z < -3.
     n, tau, sig, amp, t_dec = 1000, 10.0, 0.05, 0.3, 50.0
     d = np.arange(n // 2)
     m = n - d
@@ -98,19 +101,23 @@ def test_exponential_decay_is_flagged_and_truncated_near_the_mse_optimum():
     d_opt = int(d[np.argmin(bias**2 + sig**2 * tau / m)])  # 146 samples
     rng = np.random.default_rng(5)
     strain = np.arange(n) * 0.01
-    cuts, z_after, dev = [], [], []  # z_after: stationary after the cut
+    cuts, z_after, dev, flagged = [], [], [], []  # z_after: stationary after the cut
     for _ in range(40):
         x = 1.0 + amp * np.exp(-np.arange(n) / t_dec) + sig * ar1(n, tau, rng)
         fixed = choose_window(strain, x, x, transient_strain=0.0, transient="fixed")
-        assert fixed.drift_pressure.stationary is False
-        assert fixed.drift_pressure.z < -fixed.drift_pressure.z_crit
+        assert fixed.drift_pressure.z < -3.0
         assert fixed.start == 0 and not fixed.truncated
+        flagged.append(fixed.drift_pressure.stationary is False)
+        if not flagged[-1]:
+            continue
+        assert fixed.drift_pressure.z < -fixed.drift_pressure.z_crit
         auto = choose_window(strain, x, x, transient_strain=0.0, transient="auto")
         assert auto.truncated and auto.start == mser_truncation(x)
         assert auto.transient_strain == pytest.approx(strain[auto.start - 1])
         cuts.append(auto.start)
         z_after.append(auto.drift_pressure.stationary)
         dev.append((auto.pressure.mean - 1.0) / auto.pressure.sem)
+    assert np.mean(flagged) >= 0.95, np.mean(flagged)
     cuts = np.array(cuts)
     # MSER stops where the remaining bias is about one noise sd per batch: mostly 0.3-1.5 d_opt
     # (median 0.6 d_opt), never beyond 0.2-2.5 d_opt
@@ -175,7 +182,10 @@ def test_stop_rule_needs_a_stationary_window_in_auto_mode():
     rng = np.random.default_rng(9)
     n = 1000
     s = np.arange(n) * 0.01
-    x = 1.0 + 0.2 * (1.0 - np.arange(n) / n) + 0.02 * ar1(n, 10.0, rng)  # drifts throughout
+    # drifts throughout, by 20 % over 100 correlation times on 1 % noise (z = -10 after the
+    # MSER cut; on 2 % noise, as before the degrees of freedom reflected the scatter of the
+    # fitted error, the cut window gives z = -5.1, within the critical 6.6 of its 4 dof)
+    x = 1.0 + 0.2 * (1.0 - np.arange(n) / n) + 0.01 * ar1(n, 10.0, rng)
     stop, why, w = stop_check(s, x, x, transient_strain=0.0, target_rel_err=0.5)
     assert stop and why == "target_rel_err"  # fixed: the error target alone
     stop, why, w = stop_check(s, x, x, transient_strain=0.0, target_rel_err=0.5, transient="auto")
@@ -303,17 +313,74 @@ def test_lammps_auto_transient_reports_like_the_builtin_engine(tmp_path):
     if res.extra["stopped_by"] == "stationary":
         assert res.stationary is not False
     assert 0.0 <= res.transient_strain < res.strain and res.strain <= 0.9 + 1e-6
-    assert np.isfinite(res.z_ext) and np.isfinite(res.drift_pressure_z)
+    assert np.isfinite(res.z_ext)
+    # the 0.3-strain window from the start of shear drifts (z = 11.9 for p: it passed before
+    # the degrees of freedom reflected the scatter of the fitted error, at 1-2 dof); its MSER
+    # cut leaves fewer than 16 samples, which are not tested (stationary None, z nan)
+    if res.stationary is None:
+        assert res.transient_strain > 0.0 and math.isnan(res.drift_pressure_z)
+    else:
+        assert np.isfinite(res.drift_pressure_z)
 
 
 def test_short_windows_can_always_fail():
     """The degrees of freedom come from the fitted model, n_eff = (n - a)^2 / S(n - a): with the
     sample variance of the detrended reference over sem^2 (biased low) a third of stationary
     25-sample windows (integrated time 5 samples) sat at the floor of 1 degree of freedom,
-    critical z ~ 236, and could not fail whatever their drift."""
+    critical z ~ 236, and could not fail whatever their drift.  Now nu = max(n_eff / 6, 4):
+    these windows sit at the floor of 4 (critical z 6.6); false alarms 1 of 600 (0.17 %, was
+    3.5 % with nu = n_eff - 1)."""
     dofs = []
     for seed in range(200):
         t = drift_test(1.0 + 0.05 * ar1(25, 5.0, np.random.default_rng(seed)))
         dofs.append(t.dof)
-        assert t.z_crit < 40.0  # (at most ~1.6 dof where the fit finds a long correlation)
-    assert min(dofs) > 1.0
+        assert t.z_crit < 6.7  # t_{1 - 0.00135}(4) = 6.62
+    assert min(dofs) >= 4.0
+
+
+def test_false_alarm_rate_of_short_windows_is_near_nominal():
+    """Windows 8 correlation times long (AR(1), 240 samples, integrated time 30): with
+    ``nu = n_eff - 1`` degrees of freedom 3.2 % of them failed (data/dem_transient.json before
+    the change; 5 of these 300 seeds), against the nominal 0.27 %.  The cause: the fitted error
+    itself scatters by a factor ~1.7 (sd of ln(err / exact) 0.5, as from n_eff / 6 independent
+    samples, not n_eff); the alarms are windows whose error came out 0.3-0.6 of the exact one
+    (fitted correlation time 3-6 samples against 15, compressed beta ~ 2), not large drifts
+    (|delta| 1.3-2.7 exact sd).  Now nu = max(n_eff / (2 DRIFT_ERR_LOGVAR), 4): 0.5 % in
+    data/dem_transient.json; here 1 of 300, at most 2 allowed (2x nominal plus 1.3 binomial sd)."""
+    from cohesive_rheology.dem.result import DRIFT_ERR_LOGVAR
+
+    n, tau = 240, 30.0
+    rng = np.random.default_rng(240)
+    tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(300)]
+    fired = sum(t.stationary is False for t in tests)
+    assert fired <= 2, fired
+    # the error's scatter sets the degrees of freedom: n_eff Var(ln(err / exact)) is
+    # DRIFT_ERR_LOGVAR (3; measured 3.0 on 1000 seeds), the exact sd of delta from the pair
+    # sums of rho(t) = a^t
+    a_ = (tau - 1.0) / (tau + 1.0)
+    na, nb = round(0.1 * n), round(0.5 * n)
+    sm = _pair_sums((-1.0 / math.log(a_), 1.0, 0.0),
+                    np.array([n, na, nb, n - nb, n - na, n - nb - na]), n)
+    exact = 0.05 * math.sqrt(sm[1] / na**2 + sm[2] / nb**2
+                             - (sm[0] - sm[3] - sm[4] + sm[5]) / (na * nb))
+    ln_ratio = np.log([t.delta_err / exact for t in tests])
+    n_eff = np.median([t.n_eff for t in tests])
+    assert 0.5 * DRIFT_ERR_LOGVAR < n_eff * ln_ratio.var() < 1.5 * DRIFT_ERR_LOGVAR
+    assert all(t.dof == pytest.approx(max(t.n_eff / (2 * DRIFT_ERR_LOGVAR), 4.0)) for t in tests)
+
+
+def test_short_windows_still_flag_a_large_drift():
+    """Power where the error is least certain (8 correlation times, critical z up to 6.6): a
+    decay by 50 % of the mean over 40 samples (1.3 correlation times) on 5 % noise is flagged
+    in most seeds (measured 26 of 40; 25 of 40 with nu = n_eff - 1), and a step of 1 (20 noise
+    sd) over the first 10 % in every seed (|z| >= 8.6; with nu = n_eff - 1 only 17 of 20: the
+    windows whose fit read the step as a long correlation had 1-2 dof, critical z up to 33)."""
+    n, tau = 240, 30.0
+    rng = np.random.default_rng(21)
+    t = np.arange(n)
+    decay = [drift_test(1.0 + 0.5 * np.exp(-t / 40.0) + 0.05 * ar1(n, tau, rng))
+             for _ in range(40)]
+    assert np.mean([d.stationary is False for d in decay]) >= 0.5
+    assert np.median([d.z for d in decay]) < -6.0
+    step = [drift_test(1.0 + (t < 24) * 1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(20)]
+    assert all(d.stationary is False and d.z < -d.z_crit for d in step)
