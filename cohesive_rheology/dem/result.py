@@ -421,12 +421,11 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
 
 # ---------------------------------------------------------------------------- stationarity
 #: Two-sided level of :func:`drift_test`: a window whose drift exceeds the ``1 - alpha/2``
-#: quantile of Student's t (``nu = n_eff - 1`` of the reference part) is not stationary.
-#: 0.0027 is the 3-sigma level of a Gaussian (``z_crit = 3`` for long windows; 3.5-4.3 for
-#: windows 8-15 correlation times long).  Measured false-alarm rates per quantity on
-#: stationary AR(1) series are higher: 2.7-3.2 % for 8-15 correlation times, 1.2 % for 50,
-#: 0.6 % for 200 (the error the drift is measured against is itself fitted;
-#: ``validation/dem_transient.py``, docs/dem.md).
+#: quantile of Student's t (``nu = max(n_eff / 6, 4)`` of the reference part) is not
+#: stationary.  0.0027 is the 3-sigma level of a Gaussian (``z_crit`` 3.3 for windows 200
+#: correlation times long, 4.1 for 50, 6.6 for 8-15).  Measured false-alarm rates per quantity
+#: on stationary AR(1) series: 0.3-0.5 % for 8-200 correlation times (3.2-0.6 % with the
+#: earlier ``nu = n_eff - 1``; ``validation/dem_transient.py``, docs/dem.md).
 DRIFT_ALPHA = 0.0027
 #: Fractions of the window compared by :func:`drift_test` (Geweke 1992: first 10 %, last 50 %).
 DRIFT_FIRST = 0.1
@@ -435,8 +434,9 @@ DRIFT_LAST = 0.5
 DRIFT_DETREND = 2
 #: ``n_eff Var(ln delta_err / sd(delta))`` of :func:`drift_test`'s fitted error: its relative
 #: scatter from window to window.  Measured on stationary AR(1) series 4-200 correlation times
-#: long (500 seeds each): 2.2-3.4 (``validation/dem_transient.py``: ``n_eff_var_ln_err`` in ``data/dem_transient.json``);
-#: on a damped oscillation (AR(2)) 1.8-2.2.  It sets the degrees of freedom of the test,
+#: long (1000 seeds each): 2.9-3.8 (``n_eff_var_ln_err`` in ``data/dem_transient.json``, from
+#: ``validation/dem_transient.py``); on a damped oscillation (AR(2), not used to set it)
+#: 1.2-2.4.  It sets the degrees of freedom of the test,
 #: ``nu = n_eff / (2 DRIFT_ERR_LOGVAR)`` (Satterthwaite: ``nu = 2 / Var(ln err^2)``).
 DRIFT_ERR_LOGVAR = 3.0
 #: Fewest degrees of freedom of :func:`drift_test` (critical z at most 6.6): the lower tail of
@@ -523,19 +523,27 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     ``|z| = 2-3`` and passed; now ``|z| = 15-30``), and without the detrended expectation the
     error is 20 % too small for windows 15 correlation times long.
 
-    The z-score is compared with Student's t with ``nu = n_eff - 1`` degrees of freedom of the
-    reference (its error is estimated from about ``n_eff`` independent samples: a
-    Welch-Satterthwaite-type small-sample correction) at the two-sided level ``alpha``, with
-    ``n_eff = (n - a)^2 / S(n - a)`` of the fitted model (the sample variance of the detrended
-    reference over ``sem_ref^2`` is biased low in short windows and left some unable to fail).
+    The z-score is compared with Student's t at the two-sided level ``alpha``, with degrees of
+    freedom that say how well the error itself is determined: ``nu = max(n_eff / (2 k), 4)``
+    with ``n_eff = (n - a)^2 / S(n - a)`` the independent samples of the reference under the
+    fitted model and ``k =`` :data:`DRIFT_ERR_LOGVAR` ``= 3`` (Satterthwaite's
+    ``nu = 2 / Var(ln err^2)`` for the measured ``Var(ln err) = k / n_eff``), at least
+    :data:`DRIFT_MIN_DOF`.  The fitted error scatters from window to window as if estimated
+    from ``n_eff / 6`` independent samples, not ``n_eff``: with ``nu = n_eff - 1``, as before,
+    the false alarms were windows whose error came out 0.3-0.7 of the exact one (fitted
+    correlation time 2-6 samples against 15, compressed ``beta`` 1.3-2), not large deviations
+    (``|delta|`` 1.1-2.7 exact sd), and the rate was 3.2 % at 8 correlation times, 2.7 % at 15,
+    1.2 % at 50 and 0.6 % at 200 (nominal 0.27 %).
 
-    Measured on stationary AR(1) series and exponential decays in
-    ``validation/dem_transient.py`` (``data/dem_transient.json``, docs/dem.md): the false-alarm
-    rate per quantity is 3.2 % for windows 8 correlation times long, 2.7 % for 15, 1.2 % for
-    50 and 0.6 % for 200, against the nominal 0.27 % (the z-scores have a robust spread of
-    1.02-1.12, but heavier tails than Student's t: the error is itself fitted).  An
-    exponential decay by 30 % of the mean over 5 correlation times, on noise of 5 %, is
-    flagged in every seed (over 2 correlation times in 67 %; by 10 % in 44 %).
+    Measured in ``validation/dem_transient.py`` (``data/dem_transient.json``, docs/dem.md),
+    1000 seeds per case: false alarms per quantity on stationary AR(1) series 0.5 % for windows
+    8 correlation times long, 0.3 % for 15, 0.5 % for 50, 0.4 % for 200 (0.9 % for 4); on a
+    damped oscillation (AR(2), not used to set the constants) 0-0.2 %.  The price is power
+    where the error is uncertain: an exponential decay by 30 % of the mean over 5 correlation
+    times, on noise of 5 %, 100 correlation times, is still flagged in every seed, over 2
+    correlation times in 53 % (67 % before); by 10 % in 29 % (44 % before), by 5 % over 10
+    correlation times in 6 % (15 %).  Windows that the fit reads as long-correlated (a large
+    error) get the floor of 4 dof; a drift must then exceed 6.6 of its errors.
 
     Parameters
     ----------
