@@ -423,7 +423,7 @@ def ratio_average(num: np.ndarray, den: np.ndarray) -> BlockAverage:
 #: Two-sided level of :func:`drift_test`: a window whose drift exceeds the ``1 - alpha/2``
 #: quantile of Student's t (``nu = max(n_eff / 6, 4)`` of the reference part) is not
 #: stationary.  0.0027 is the 3-sigma level of a Gaussian (``z_crit`` 3.3 for windows 200
-#: correlation times long, 4.1 for 50, 6.6 for 8-15).  Measured false-alarm rates per quantity
+#: correlation times long, 4.2 for 50, 6.6 for 8-15).  Measured false-alarm rates per quantity
 #: on stationary AR(1) series: 0.3-0.5 % for 8-200 correlation times (3.2-0.6 % with the
 #: earlier ``nu = n_eff - 1``; ``validation/dem_transient.py``, docs/dem.md).
 DRIFT_ALPHA = 0.0027
