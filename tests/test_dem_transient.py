@@ -62,7 +62,7 @@ def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
     # nu = max(n_eff / 6, 4) degrees of freedom, for the scatter of the fitted error; with
     # nu = n_eff - 1 these seeds gave 1.6 % and 0.4 %, data/dem_transient.json 2.7 % at 15
     # correlation times); now 0 of 250 in both (0.3 % at 15 in data/dem_transient.json).
-    # The bound, 3 of 250, is 2x nominal plus 2.5 binomial sd.  A naive error (no
+    # The bound, 3 of 250, is 2x nominal (1.35 expected) plus 1.5 binomial sd.  A naive error (no
     # correlation) would give sd(z) ~ sqrt(tau) ~ 3-4.5 and false alarms of ~40 %.
     rng = np.random.default_rng(11)
     tests = [drift_test(1.0 + 0.05 * ar1(n, tau, rng)) for _ in range(250)]

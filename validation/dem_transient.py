@@ -6,8 +6,14 @@ validation (``validation/dem_error_bars.py``) found a slow transient at the iner
 from strain 2-4 to strain 10-12, which a fixed 2-strain transient does not remove.  This script
 
 1. **synthetic**: the false-alarm rate of :func:`cohesive_rheology.dem.result.drift_test` on
-   stationary AR(1) series 8-200 correlation times long (many seeds), its detection rate on an
+   stationary AR(1) series 4-200 correlation times long (many seeds) and on a damped
+   oscillation (AR(2), ``rho ~ r^t cos(omega t / T)``, omega 1 and 2: the second correlation
+   structure, not used to set the test's constants), the scatter of its fitted error against
+   the exact sd of the difference (``n_eff_var_ln_err = n_eff Var(ln(err / exact))``, which
+   sets :data:`~cohesive_rheology.dem.result.DRIFT_ERR_LOGVAR`), its detection rate on an
    exponential decay, and where the MSER-5 rule truncates it against the minimum-MSE point;
+   the results of the test with its earlier degrees of freedom (``nu = n_eff - 1``) are kept
+   as ``synthetic_before_dof_change``;
 2. **replicas**: applies the test to the cached DEM series of the error-bar validation
    (``data/dem_error_bars_series.npz``: 48 short replicas, strain 4, and 24 long ones, strain 12,
    per state; nothing is rerun) with the fixed transient, and emulates ``run(scene, strain=4,
