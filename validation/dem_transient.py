@@ -128,11 +128,19 @@ def exact_delta_sd(process: str, n: int, tau_int: float, sigma: float) -> float:
 
 
 # ------------------------------------------------------------------------------ synthetic
-FALSE_ALARM_CASES = [("ar1", 240, 30.0), ("ar1", 300, 20.0), ("ar1", 1000, 20.0), ("ar1", 1000, 5.0),
-                     ("ar1", 120, 30.0), ("ar1", 600, 20.0), ("ar1", 1000, 10.0)]
+FALSE_ALARM_CASES = [("ar1", 240, 30.0), ("ar1", 300, 20.0), ("ar1", 1000, 20.0),
+                     ("ar1", 1000, 5.0), ("ar1", 120, 30.0), ("ar1", 600, 20.0),
+                     ("ar1", 1000, 10.0)]
 # the second correlation structure, not used to set DRIFT_ERR_LOGVAR / DRIFT_MIN_DOF
 FALSE_ALARM_CASES += [(f"ar2 omega={om:g}", n, tau) for om in (1.0, 2.0)
                       for n, tau in ((240, 30.0), (300, 20.0), (1000, 20.0), (1000, 5.0))]
+
+
+def noise(process: str, n: int, tau_int: float, rng: np.random.Generator) -> np.ndarray:
+    """A unit-variance stationary series: ``"ar1"`` or ``"ar2 omega=<w>"``."""
+    if process == "ar1":
+        return ar1(n, tau_int, rng)
+    return ar2(n, tau_int, rng, float(process.split("=")[1]))
 
 
 def synthetic(n_seeds: int) -> dict:
@@ -144,12 +152,7 @@ def synthetic(n_seeds: int) -> dict:
         if (proc, n, tau) in have:
             continue
         rng = np.random.default_rng(1000 + n + int(tau) + (0 if proc == "ar1" else 7 * len(proc)))
-        if proc == "ar1":
-            gen = lambda: ar1(n, tau, rng)  # noqa: E731
-        else:
-            om = float(proc.split("=")[1])
-            gen = lambda: ar2(n, tau, rng, om)  # noqa: E731
-        tests = [drift_test(1.0 + sig * gen()) for _ in range(n_seeds)]
+        tests = [drift_test(1.0 + sig * noise(proc, n, tau, rng)) for _ in range(n_seeds)]
         z = np.array([t.z for t in tests])
         rate = float(np.mean([t.stationary is False for t in tests]))
         exact = exact_delta_sd(proc, n, tau, sig)
@@ -166,15 +169,17 @@ def synthetic(n_seeds: int) -> dict:
             # how well the fitted error is determined: err / exact sd of delta, its scatter
             # in logs, and n_eff Var(ln err), which sets DRIFT_ERR_LOGVAR (AR(1) cases)
             "exact_delta_sd": exact,
-            "err_ratio_q01_q05_q50_q95": [float(q) for q in np.percentile(ratio, [1, 5, 50, 95])],
+            "err_ratio_q01_q05_q50_q95": [float(q)
+                                          for q in np.percentile(ratio, [1, 5, 50, 95])],
             "sd_ln_err": float(np.log(ratio).std()),
             "median_n_eff": float(np.median(n_eff)),
             "n_eff_var_ln_err": float(np.median(n_eff) * np.log(ratio).var()),
-            "flagged_err_ratio_median": float(np.median(ratio[[t.stationary is False for t in tests]]))
-            if rate > 0 else None})
+            "flagged_err_ratio_median": float(np.median(
+                ratio[[t.stationary is False for t in tests]])) if rate > 0 else None})
         PARTIAL.write_text(json.dumps(out, indent=1))
         print(f"false alarms, {proc}, {n / tau:.0f} correlation times: {rate:.4f} "
-              f"(n_eff Var(ln err) {out['false_alarm'][-1]['n_eff_var_ln_err']:.2f})", flush=True)
+              f"(n_eff Var(ln err) {out['false_alarm'][-1]['n_eff_var_ln_err']:.2f})",
+              flush=True)
     have = {(r["amplitude"], r["decay_samples"]) for r in out["decay"]}
     n, tau, sig = 1000, 10.0, 0.05
     for amp, t_dec in ((0.3, 50.0), (0.1, 50.0), (0.3, 20.0), (0.05, 100.0)):

@@ -173,8 +173,8 @@ def _block_means(y: np.ndarray, length: int, blocks: int) -> np.ndarray:
 
 
 def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
-               integrated: float, oscillating: bool = False, detrended: int = 0,
-               stretch: bool = True) -> tuple[float, float, tuple[float, float, float]]:
+               integrated: float, oscillating: bool = False, detrended: int = 0
+               ) -> tuple[float, float, tuple[float, float, float]]:
     """Standard error from a correlation model fitted to the blocking curve.
 
     For a stationary series with autocovariance ``c(t) = sigma^2 rho(t)`` the blocking
@@ -213,7 +213,7 @@ def _model_sem(x: np.ndarray, ls: np.ndarray, bs: np.ndarray, s2: np.ndarray,
     w = np.sqrt((bs - 1.0) / 2.0)
     var0 = float(x.var(ddof=1))
     t_max = max(n / 4.0, 1.0)
-    free_beta = stretch and ls.size >= 5
+    free_beta = ls.size >= 5
     osc = oscillating and ls.size >= 6
 
     def shape(p: np.ndarray) -> tuple[float, float, float]:
@@ -434,15 +434,16 @@ DRIFT_LAST = 0.5
 DRIFT_DETREND = 2
 #: ``n_eff Var(ln delta_err / sd(delta))`` of :func:`drift_test`'s fitted error: its relative
 #: scatter from window to window.  Measured on stationary AR(1) series 4-200 correlation times
-#: long (1000 seeds each): 2.9-3.8 (``n_eff_var_ln_err`` in ``data/dem_transient.json``, from
-#: ``validation/dem_transient.py``); on a damped oscillation (AR(2), not used to set it)
-#: 1.2-2.4.  It sets the degrees of freedom of the test,
+#: long (1000 seeds each): 2.9-3.8, median 3.0 (``n_eff_var_ln_err`` in
+#: ``data/dem_transient.json``, from ``validation/dem_transient.py``); on a damped oscillation
+#: (AR(2), not used to set it) 1.2-2.4.  It sets the degrees of freedom of the test,
 #: ``nu = n_eff / (2 DRIFT_ERR_LOGVAR)`` (Satterthwaite: ``nu = 2 / Var(ln err^2)``).
 DRIFT_ERR_LOGVAR = 3.0
-#: Fewest degrees of freedom of :func:`drift_test` (critical z at most 6.6): the lower tail of
-#: the fitted error, the one that makes false alarms, is never heavier than that of Student's t
-#: with 4 degrees of freedom (measured 1 % quantile of ``delta_err / sd(delta)``: 0.27-0.35 for
-#: AR(1) windows 4-8 correlation times long; 0.27 for ``sqrt(chi2_4 / 4)``).
+#: Fewest degrees of freedom of :func:`drift_test` (critical z at most 6.6): in the measured
+#: cases the lower tail of the fitted error, the one that makes false alarms, is no heavier
+#: than that of Student's t with 4 degrees of freedom (1 % quantile of
+#: ``delta_err / sd(delta)``: 0.26-0.34 for AR(1) windows 4-8 correlation times long, 0.28-0.33
+#: for AR(2); 0.27 for ``sqrt(chi2_4 / 4)``).
 DRIFT_MIN_DOF = 4.0
 #: Batch size (samples) of the MSER truncation rule (MSER-5, White et al. 2000).
 MSER_BATCH = 5
