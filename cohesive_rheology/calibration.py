@@ -96,8 +96,9 @@ at N = 500 in the quasistatic regime).  Before the steps, :func:`calibrate` ther
   cohesion model and regime (the arg-max regime of Eq. 10 under the reference set,
   :func:`cohesive_rheology.closures.regime`); ``seed_error=None`` switches it off, a mapping
   ``{regime: (s_p, s_eta)}`` or another CSV replaces the table.  The table was measured at
-  N = 500; its variance is scaled to each run's N as 1/N (``seed_scale_with_n=True``, the
-  default), as replicas at N = 2000 showed (:func:`seed_scatter`).
+  N = 500; the variance of its ``current`` entries is scaled to each run's N as 1/N
+  (``seed_scale_with_n=True``, the default), as replicas at N = 2000 showed
+  (:func:`seed_scatter`); its ``v0`` entries and a mapping are used as they are.
 
 Runs whose errors come from the estimator before commit b433889 (the first run of the
 project's campaign, kept in ``data/dem_v0``; their errors of campaign-length runs fall 1.3-1.6x

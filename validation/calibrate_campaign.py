@@ -171,7 +171,7 @@ def banding_note(df: pd.DataFrame) -> str:
                      == "auto") & (camp["status"] == "ok")]
         out.append(f"{len(ns)} fixed-transient run(s) drifted (status `nonstationary`); each "
                    "point was run again with `transient = \"auto\"` (a grid entry of its TOML, "
-                   f"a new key), of which {len(redo)} ended stationary and enter the fits.")
+                   f"a new key), of which {len(redo)} ended stationary and are good points.")
     return " ".join(out)
 
 
@@ -463,9 +463,9 @@ def estimator_note(df: pd.DataFrame) -> str:
     c = df["error_estimator"].value_counts()
     n_v0, n = int(c.get("v0", 0)), len(df)
     if n_v0 == 0:
-        return (f"all {n} rows ran with the current estimator (the sweeps were rerun after "
-                "it), so only the `current` entries apply here; the `v0` ones serve datasets "
-                "run before it.")
+        return (f"all {n} rows ran with the current estimator, so only the `current` entries "
+                "apply here; the `v0` ones serve datasets run before it (such as the campaign's "
+                "first run, `data/dem_v0`).")
     v0_sweeps = sorted(set(df.loc[df["error_estimator"] == "v0", "sweep"]))
     return (f"{n_v0} of {n} rows ran before that commit (sweeps "
             + ", ".join(f"`{x}`" for x in v0_sweeps) + ") and take the `v0` values.")
