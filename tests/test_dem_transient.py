@@ -195,6 +195,27 @@ def test_stop_rule_needs_a_stationary_window_in_auto_mode():
     assert stop and why == "stationary"
 
 
+def test_auto_run_does_not_stop_on_an_untested_cut_window():
+    """A window that drifts, cut by MSER to fewer samples than the test needs (16), has no
+    verdict (stationary None): an auto run must go on, not stop on it as if it had passed (the
+    LAMMPS auto run of a 0.3-strain window from the start of shear did)."""
+    n = 30
+    i = np.arange(n)
+    x = 1.0 + 0.5 * np.exp(-i / 3.0) + 0.01 * np.random.default_rng(1).standard_normal(n)
+    s = i * 0.01
+    assert drift_test(x).stationary is False
+    w = choose_window(s, x, x, transient_strain=0.0, transient="auto")
+    assert w.truncated and n - w.start < 16 and w.stationary is None
+    stop, why, _ = stop_check(s, x, x, transient_strain=0.0, target_rel_err=None,
+                              transient="auto")
+    assert not stop and why == ""
+    # an untested window that was not cut (too short from the start) still stops as before
+    y = 1.0 + 0.01 * np.random.default_rng(2).standard_normal(12)
+    stop, why, w = stop_check(s[:12], y, y, transient_strain=0.0, target_rel_err=None,
+                              transient="auto")
+    assert w.stationary is None and not w.truncated and stop
+
+
 # ----------------------------------------------------------------------------- schedule
 def test_check_schedule_per_sample_and_per_chunk():
     # per sample (built-in engine): every 10 samples up to 200, then every 5-10 %
@@ -315,9 +336,11 @@ def test_lammps_auto_transient_reports_like_the_builtin_engine(tmp_path):
     assert 0.0 <= res.transient_strain < res.strain and res.strain <= 0.9 + 1e-6
     assert np.isfinite(res.z_ext)
     # the 0.3-strain window from the start of shear drifts (z = 11.9 for p: it passed before
-    # the degrees of freedom reflected the scatter of the fitted error, at 1-2 dof); its MSER
-    # cut leaves fewer than 16 samples, which are not tested (stationary None, z nan)
+    # the degrees of freedom reflected the scatter of the fitted error, at 1-2 dof); while its
+    # MSER cut leaves fewer than 16 samples (untested: stationary None, z nan) the run goes on
+    # (stop_check); such a window can only be the last one, at max_strain
     if res.stationary is None:
+        assert res.extra["stopped_by"] == "max_strain"
         assert res.transient_strain > 0.0 and math.isnan(res.drift_pressure_z)
     else:
         assert np.isfinite(res.drift_pressure_z)

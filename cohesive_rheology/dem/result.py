@@ -804,13 +804,17 @@ def stop_check(strain: np.ndarray, pressure: np.ndarray, shear_stress: np.ndarra
 
     Stop when the window of :func:`choose_window` has relative errors of p and tau below
     ``target_rel_err`` (if given) and, with ``transient="auto"``, passes the stationarity test
-    (:attr:`WindowChoice.stationary` not False).  Returns ``(stop, reason, window)`` with
-    ``reason`` ``"target_rel_err"`` or ``"stationary"`` (empty when not stopping).
+    (:attr:`WindowChoice.stationary` not False).  A window that drifted and whose MSER cut left
+    too few samples to test (``truncated`` and ``stationary`` None) does not stop an auto run:
+    it goes on until the cut window can be tested (or to ``max_strain``).  Returns ``(stop,
+    reason, window)`` with ``reason`` ``"target_rel_err"`` or ``"stationary"`` (empty when not
+    stopping).
     """
     w = choose_window(strain, pressure, shear_stress, transient_strain=transient_strain,
                       transient=transient, test=transient == "auto")
     err_ok = target_rel_err is None or w.rel_err < target_rel_err
-    stat_ok = transient != "auto" or w.stationary is not False
+    stat_ok = transient != "auto" or w.stationary is True or (
+        w.stationary is None and not w.truncated)
     if err_ok and stat_ok:
         return True, ("target_rel_err" if target_rel_err is not None else "stationary"), w
     return False, "", w
