@@ -256,16 +256,20 @@ def completion(df: pd.DataFrame, base: cr.ParameterSet, n_particles: int | None,
     return comp
 
 
-def completion_rows(comp: cal.CalibrationResult, base: cr.ParameterSet) -> list[dict[str, str]]:
+def completion_rows(comp: cal.CalibrationResult, base: cr.ParameterSet,
+                    df: pd.DataFrame) -> list[dict[str, str]]:
     """Rows for parameter_sets.csv: the fitted constants with the notes of the data file."""
     rows = cal.parameter_rows(comp, base)
+    st_in = comp.steps.get("inertial")
+    n_in = (sorted(set(df.loc[list(st_in.points), "n_particles"].astype(int)))
+            if st_in is not None and st_in.points else [])
     for r in rows:
         r["note"] += "; Table I value illegible"
         st = comp.steps[comp.fitted[r["name"]][2]]
         if st.redchi > 20:
             r["note"] += ("; the large chi^2 says Table I's alpha_int and exponent do not "
                           "describe our phi_c data: a rough value")
-        if r["name"] == "alpha_inert" and base.mu != 0.1:
+        if r["name"] == "alpha_inert" and base.mu != 0.1 and n_in == [500]:
             r["note"] += ("; N = 500 runs (at mu = 0.1 the N = 500 and N = 2000 completions "
                           "agree; a size bias through Table I's phi_c is not tested at this mu, "
                           "docs/calibration.md)")
@@ -359,12 +363,14 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
     min_r = min((abs(free_small[mu].steps["inertial"].correl.get("phi_c", {}).get(k, 0.0))
                  for mu in offs for k in ("chi", "alpha_inert")), default=math.nan)
     parts = []
+    sizes: set[int] = set()
     for mu in sorted(m for m in comps if m != 0.1 and m in offs):
         st = comps[mu].steps.get("inertial")
         if st is None or not st.points:
             continue
         t = cr.parameter_set("hookean-vdw", mu)
         pts = df.loc[list(st.points)]
+        sizes |= set(pts["n_particles"].astype(int))
         gap = t.phi_c - pts["phi"].astype(float).to_numpy()
         # the model's (phi_c - phi)^chi with phi_c moved by the free fit's offset, over Table I's
         rel = np.abs(((gap + offs[mu][0]) / gap) ** t.chi - 1.0)
@@ -373,7 +379,7 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
                      f"phi_c, changed by {100 * rel.min():.0f}-{100 * rel.max():.0f} % against "
                      f"errors of {100 * perr:.1f} % (median), reduced chi-square of the "
                      f"completion {st.redchi:.2g}")
-    if parts:
+    if parts and sizes == {500}:
         txt += (".  The mu = 0.3 and 0.5 completions use N = 500 inertial runs (the CPU went to "
                 "the N = 2000 runs at phi_c); a phi_c moved by the free fit's offset would change "
                 "(phi_c - phi)^chi at their points as follows ("
@@ -382,6 +388,11 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
                 "finite-size shift; until N = 2000 inertial runs at mu = 0.3 and 0.5 test them, "
                 "these two alpha_inert values may carry a size bias that their errors do not "
                 "include")
+    elif parts:
+        txt += (".  The mu = 0.3 and 0.5 completions use inertial runs of N = "
+                + ", ".join(str(n) for n in sorted(sizes)) + "; with the free fits' offset "
+                "(phi_c - phi)^chi at their points would change as follows ("
+                + "; ".join(parts) + ")")
     return txt + "."
 
 
@@ -589,7 +600,7 @@ def main() -> int:
         print(f"--- Table I completion, mu = {mu:g}")
         print(comp.summary())
         comp.save(completion_path(mu))
-        r = completion_rows(comp, bases[mu])
+        r = completion_rows(comp, bases[mu], df)
         cal.write_parameter_rows(r, rows_path(mu))
         rows += r
     print(f"wrote {FITS}/*.json and {FITS}/hookean-vdw-mu*-rows.csv")
