@@ -324,9 +324,22 @@ def completion_table(comps: dict) -> str:
     return "\n".join(lines)
 
 
+def _phi_c_offsets(fits: dict[float, cal.CalibrationResult]) -> dict[float, tuple[float, float]]:
+    """phi_c of each free inertial fit minus Table I's, with the combined error, per mu."""
+    offs: dict[float, tuple[float, float]] = {}
+    for mu, f in sorted(fits.items()):
+        if "inertial" not in f.steps or "phi_c" not in f.steps["inertial"].varied:
+            continue
+        st, t = f.steps["inertial"], cr.parameter_set("hookean-vdw", mu)
+        offs[mu] = (st.values["phi_c"] - t.phi_c,
+                    math.hypot(st.stderr["phi_c"], t.uncertainties.get("phi_c", 0.0)))
+    return offs
+
+
 def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult,
                        n_c: int, free_small: dict[float, cal.CalibrationResult],
-                       comps: dict[float, cal.CalibrationResult], df: pd.DataFrame) -> str:
+                       comps: dict[float, cal.CalibrationResult], df: pd.DataFrame,
+                       free_large: dict[float, cal.CalibrationResult] | None = None) -> str:
     """Does holding Table I's phi_c bias the alpha_inert completions?  Written from the data:
     the offsets phi_c(free N = 500 inertial fit) - phi_c(Table I) per mu, the mu = 0.1
     completion repeated on the N = 500 runs, and what such an offset would do to
@@ -338,13 +351,8 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
     v0, e0 = check.steps["inertial"].values["alpha_inert"], check.steps["inertial"].stderr[
         "alpha_inert"]
     d = (v0 - v1) / math.hypot(e0, e1)
-    offs: dict[float, tuple[float, float]] = {}
-    for mu, f in sorted(free_small.items()):
-        if "inertial" not in f.steps or "phi_c" not in f.steps["inertial"].varied:
-            continue
-        st, t = f.steps["inertial"], cr.parameter_set("hookean-vdw", mu)
-        offs[mu] = (st.values["phi_c"] - t.phi_c,
-                    math.hypot(st.stderr["phi_c"], t.uncertainties.get("phi_c", 0.0)))
+    offs = _phi_c_offsets(free_small)
+    offs_large = _phi_c_offsets(free_large or {})
 
     def z0(x: float, nd: int) -> float:  # no "-0.0000"
         return 0.0 if round(x, nd) == 0 else x
@@ -390,9 +398,20 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
                 "include")
     elif parts:
         txt += (".  The mu = 0.3 and 0.5 completions use inertial runs of N = "
-                + ", ".join(str(n) for n in sorted(sizes)) + "; with the free fits' offset "
-                "(phi_c - phi)^chi at their points would change as follows ("
+                + ", ".join(str(n) for n in sorted(sizes)) + "; had the N = 500 free fits' "
+                "offsets been real, (phi_c - phi)^chi at their points would change as follows ("
                 + "; ".join(parts) + ")")
+        if offs_large:
+            txt += (".  The free fits of the N = 2000 inertial runs (`inertial-mu0.1-N2000`, "
+                    "`inertial-mu0.3-0.5-N2000`) put phi_c at "
+                    + ", ".join(f"{z0(o, 4):+.4f} ± {e:.4f} (mu = {mu:g}, {z0(o / e, 1):+.1f} "
+                                "combined errors)" for mu, (o, e) in offs_large.items())
+                    + " from Table I's: at the paper's size the phi_c the completions hold "
+                    + ("agrees with our runs within 2 combined errors at every mu"
+                       if all(abs(o) <= 2 * e for o, e in offs_large.values())
+                       else "differs from our runs by more than 2 combined errors at mu = "
+                       + ", ".join(f"{mu:g}" for mu, (o, e) in offs_large.items()
+                                   if abs(o) > 2 * e)))
     return txt + "."
 
 
@@ -580,21 +599,35 @@ def main() -> int:
     # N = 500 check of the inertial completion at mu = 0.1 (the mu = 0.3, 0.5 completions use
     # N = 500 inertial runs): same constants held, N = 500 rows only
     check500 = completion(df, base, 500, steps=("inertial",))
-    # the completions at mu = 0.3, 0.5: inertial (N = 500) and critical (N = 2000) rows
+    # the completions at mu = 0.3, 0.5: critical rows N = 2000; inertial rows N = 2000 where
+    # the sweep inertial-mu0.3-0.5-N2000 has them (as at mu = 0.1), else N = 500
     by_mu: dict[float, cal.CalibrationResult] = {}
+    by_mu_large: dict[float, cal.CalibrationResult] = {}
     for mu in MUS[1:]:
         sub = df[np.isclose(df["mu"], mu)]
         if not len(sub):
             continue
         bases[mu] = cr.parameter_set("hookean-vdw", mu).published()
-        # free fit (phi_c, chi, alpha_inert; alpha_int, alpha_coh2): what the data say alone
-        by_mu[mu] = cal.calibrate(sub, bases[mu], on_missing="skip",
-                                  steps=("inertial", "critical"), dataset="?")
+        large_inert = sub[(sub["n_particles"].astype(int) == 2000)
+                          & np.isclose(sub["bond"].astype(float), 0.0)
+                          & sub["sweep"].astype(str).str.startswith("inertial")]
+        # free fit (phi_c, chi, alpha_inert; alpha_int, alpha_coh2): what the data say alone;
+        # inertial step on the N = 500 runs
+        by_mu[mu] = cal.calibrate(sub.drop(index=large_inert.index), bases[mu],
+                                  on_missing="skip", steps=("inertial", "critical"),
+                                  dataset="?")
         by_mu[mu].dataset = contributing_files(by_mu[mu], df)
-        print(f"--- mu = {mu} (free)")
+        print(f"--- mu = {mu} (free, inertial N = 500)")
         print(by_mu[mu].summary())
         by_mu[mu].save(FITS / f"hookean-vdw-mu{mu:g}-N500.json")
-        comps[mu] = completion(sub, bases[mu], None)
+        if len(large_inert):
+            by_mu_large[mu] = cal.calibrate(sub, bases[mu], on_missing="skip", n_particles=2000,
+                                            steps=("inertial", "critical"), dataset="?")
+            by_mu_large[mu].dataset = contributing_files(by_mu_large[mu], df)
+            print(f"--- mu = {mu} (free, N = 2000)")
+            print(by_mu_large[mu].summary())
+            by_mu_large[mu].save(FITS / f"hookean-vdw-mu{mu:g}-N2000.json")
+        comps[mu] = completion(sub, bases[mu], 2000 if len(large_inert) else None)
     rows: list[dict[str, str]] = []
     for mu, comp in comps.items():
         print(f"--- Table I completion, mu = {mu:g}")
@@ -785,24 +818,30 @@ def main() -> int:
           "works at mu = 0.1, 0.3 and 0.5.", "",
           completion_table(comps), "",
           completion_n_check(comps[0.1], check500, n_c,
-                             {**({0.1: free[500]} if 500 in free else {}), **by_mu}, comps, df),
+                             {**({0.1: free[500]} if 500 in free else {}), **by_mu}, comps, df,
+                             {**({0.1: free[2000]} if 2000 in free else {}), **by_mu_large}),
           ""]
     if by_mu:
         md += ["### phi_c(mu) and the free fits at mu = 0.3, 0.5", "",
                "Free fits at the other friction coefficients (nothing held but the constants of "
                "the other terms): inertial step (Eq. 9) on the N = 500 runs of "
-               "`inertial-mu0.3-0.5`, critical step (Eqs. 8 + 12) on the N = 2000 runs at "
+               "`inertial-mu0.3-0.5` (and on the N = 2000 runs of `inertial-mu0.3-0.5-N2000` "
+               "in the N = 2000 rows), critical step (Eqs. 8 + 12) on the N = 2000 runs at "
                "Table I's phi_c of `critical-mu0.3-0.5-N2000` (the selection |phi - phi_c| <= "
                "0.005 uses the fitted phi_c; the blend of Eq. (10) absorbs the offset).  mu = 0.1:"
-               f" the free N = {sizes[0]} fit.", "",
+               " the free fits of the campaign (N = 500 and N = 2000).", "",
                "| mu | phi_c ours | phi_c Table I | chi ours | chi Table I | alpha_inert ours | "
                "points | alpha_int ours | alpha_int Table I | alpha_coh2 ours | points |",
                "|---|---|---|---|---|---|---|---|---|---|---|"]
-        allm = {0.1: free[sizes[0]], **by_mu}
-        for mu, f in allm.items():
+        allm = [(f"{0.1:g} (N = {sizes[0]})", 0.1, free[sizes[0]])] + [
+            (f"{mu:g} (N = 500)", mu, f) for mu, f in by_mu.items()]
+        if 2000 in free and by_mu_large:
+            allm += [(f"{0.1:g} (N = 2000)", 0.1, free[2000])] + [
+                (f"{mu:g} (N = 2000)", mu, f) for mu, f in by_mu_large.items()]
+        for label, mu, f in allm:
             t = cr.parameter_set("hookean-vdw", mu)
             if "inertial" not in f.steps:
-                md.append(f"| {mu:g} | skipped: {f.skipped.get('inertial', '')[:80]} |" + " |" * 9)
+                md.append(f"| {label} | skipped: {f.skipped.get('inertial', '')[:80]} |" + " |" * 9)
                 continue
             st = f.steps["inertial"]
             v = {k: cal._fmt(st.values[k], st.stderr[k]) for k in st.varied}
@@ -815,7 +854,7 @@ def main() -> int:
             else:
                 ai = ac = "not fitted"
                 cn = "0"
-            md.append(f"| {mu:g} | {v['phi_c'][0]} ± {v['phi_c'][1]} | {t.phi_c:g} ± "
+            md.append(f"| {label} | {v['phi_c'][0]} ± {v['phi_c'][1]} | {t.phi_c:g} ± "
                       f"{t.uncertainties.get('phi_c', 0):g} | {v['chi'][0]} ± {v['chi'][1]} | "
                       f"{t.chi:g} ± {t.uncertainties.get('chi', 0):g} | {v['alpha_inert'][0]} ± "
                       f"{v['alpha_inert'][1]} | {st.n_points} | {ai} | {t.alpha_int:g} | {ac} | "
@@ -833,6 +872,8 @@ def main() -> int:
     md += ["## Step details", ""]
     for s, st in [(f"N={n} {k}", v) for n in sizes for k, v in free[n].steps.items()] + \
             [(f"mu={mu:g} free {k}", v) for mu, f in by_mu.items() for k, v in f.steps.items()] + \
+            [(f"mu={mu:g} N=2000 free {k}", v) for mu, f in by_mu_large.items()
+             for k, v in f.steps.items()] + \
             [(f"completion mu={mu:g} {k}", v) for mu, c in comps.items() for k, v in c.steps.items()]:
         md.append(f"- **{s}, {st.label}**: {st.n_points} points; selection: {st.selection}; "
                   f"reduced chi-square {st.redchi:.3g}.")
