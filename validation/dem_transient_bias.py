@@ -38,8 +38,13 @@ KEY = ["phi", "gamma_hat"]
 
 
 def _good(path: Path) -> pd.DataFrame:
+    """Good noncohesive Hookean rows with a fixed transient (a ``transient = "auto"`` rerun of
+    a drifting point averages after a moved start: not a 2-strain run)."""
     df = cal.good_points(cal.load_dataset([path]), mu=0.1, contact="hookean")
-    return df[df["bond"].astype(float) == 0.0]
+    df = df[df["bond"].astype(float) == 0.0]
+    if "transient" in df:
+        df = df[df["transient"].fillna("fixed").astype(str) == "fixed"]
+    return df
 
 
 def main() -> dict:
