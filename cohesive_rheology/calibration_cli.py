@@ -76,7 +76,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                             blend=not args.pure_terms, n_particles=args.n_particles,
                             pool_seeds=not args.no_pool_seeds,
                             seed_error=(None if args.seed_error == "off" else args.seed_error),
-                            min_scatter_replicas=args.min_scatter_replicas)
+                            min_scatter_replicas=args.min_scatter_replicas,
+                            seed_scale_with_n=not args.no_seed_scale_with_n)
     except cal.CalibrationError as exc:
         print(f"calibration failed: {exc}", file=sys.stderr)
         print("(use --skip-missing to fit what the data allow and keep the base values for "
@@ -145,6 +146,9 @@ def add_cli(subparsers: argparse._SubParsersAction) -> None:
                    help="seed-to-seed relative error added in quadrature to single runs: the "
                         "measured table (default, cohesive_rheology/data/seed_scatter.csv), "
                         "'off', or a CSV of the same format")
+    c.add_argument("--no-seed-scale-with-n", action="store_true",
+                   help="add the table's seed-to-seed part as measured (N = 500) to runs of "
+                        "every N (default: scaled to each run's N as 1/N in variance)")
     c.add_argument("--min-scatter-replicas", type=int, default=8,
                    help="fewer pooled replicas than this: error = max(scatter error, model "
                         "error) (default 8)")

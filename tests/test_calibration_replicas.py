@@ -322,6 +322,13 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
     assert fits["single"]["options"]["seed_error"] is None
     n_pooled = fits["pooled"]["steps"]["inertial"]["n_points"]
     assert fits["single"]["steps"]["inertial"]["n_points"] == 3 * n_pooled
+    # the 1/N scaling of the seed part is on by default and can be switched off
+    assert fits["pooled"]["options"]["seed_scale_with_n"] is True
+    f = tmp_path / "unscaled.json"
+    args = p.parse_args(["calibrate", str(out), "--steps", "inertial", "--out", str(f),
+                         "--no-seed-scale-with-n"])
+    assert args.func(args) == 0
+    assert json.loads(f.read_text())["options"]["seed_scale_with_n"] is False
 
 
 def test_seed_part_scales_as_one_over_n():

@@ -680,7 +680,9 @@ def main() -> int:
           "(`pool_seeds=True`), and a single run's error gets the measured seed-to-seed part "
           "of its regime added in quadrature (`seed_error=\"measured\"`, from "
           "`cohesive_rheology/data/seed_scatter.csv`); `--no-pool-seeds` and `--seed-error off`"
-          " (API: `pool_seeds=False`, `seed_error=None`) give the fit on the runs' own errors. "
+          " (API: `pool_seeds=False`, `seed_error=None`) give the fit on the runs' own errors; "
+          "the table, measured at N = 500, is scaled to each run's N as 1/N in variance "
+          "(`--no-seed-scale-with-n`, `seed_scale_with_n=False`: unscaled). "
           "Seed replicas of a state point: `replicas = n` in the sweep TOML.",
           "",
           "### Your own particles", "",
