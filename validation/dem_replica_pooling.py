@@ -416,8 +416,9 @@ def v0_states(cache: dict[str, dict]) -> dict[str, dict]:
     """The seed-to-seed statistics against the errors of the pre-b433889 estimator ("v0") at
     the campaign's run length: the short replicas of dem_error_bars.py (strain 4, averages over
     2; seeds 1-24 and 101-124) and the new states' replicas, their errors re-estimated from the
-    cached series.  What a run of the campaign's first run (data/dem_v0/*.csv, all run before b433889) misses:
-    the estimator's deficit at short windows and the seed-to-seed part together."""
+    cached series.  What a run of the campaign's first pass (data/dem_v0/*.csv, all run before
+    b433889) misses: the estimator's deficit at short windows and the seed-to-seed part
+    together."""
     if str(ROOT / "validation") not in sys.path:
         sys.path.insert(0, str(ROOT / "validation"))
     out: dict[str, dict] = {}

@@ -2,8 +2,9 @@
 
 The calibration adds the seed-to-seed part measured at N = 500
 (``cohesive_rheology/data/seed_scatter.csv``) to single runs of every size, N = 2000 included
-(docs/calibration.md).  If packings of a larger box differ less, as independent sub-volumes
-would (relative part ~ 1/sqrt(N)), that overstates the N = 2000 errors.  This script pools the
+(docs/calibration.md), scaled as 1/N in variance (``seed_scale_with_n``, the default).  This
+script is the measurement behind that scaling: if packings of a larger box differ less, as
+independent sub-volumes would, the relative part falls as 1/sqrt(N).  It pools the
 24 N = 500 replicas of the cohesive vdW state phi = 0.59, gamma_hat = 1e-3, Bo* = 1e-3
 (``data/dem/replicas-mu0.1.csv``, seeds 301-324) and the 24 N = 2000 replicas of the same state
 and run settings (``data/replicas_n2000/vdw-mu0.1-N2000.toml``; run it with
