@@ -37,6 +37,18 @@ def ar1(n: int, tau_int: float, rng: np.random.Generator) -> np.ndarray:
     return lfilter([1.0], [1.0, -a], e)[2000:]
 
 
+def _exact_delta_sd(n: int, tau: float, sd: float) -> float:
+    """Exact sd of drift_test's delta (mean of the last 50 % minus the first 10 %) for an
+    AR(1) series of n samples, integrated time tau and marginal sd ``sd``
+    (rho(t) = a^t = exp(-t/T)), from the pair sums S(m) of :func:`_pair_sums`."""
+    a_ = (tau - 1.0) / (tau + 1.0)
+    na, nb = round(0.1 * n), round(0.5 * n)
+    sm = _pair_sums((-1.0 / math.log(a_), 1.0, 0.0),
+                    np.array([n, na, nb, n - nb, n - na, n - nb - na]), n)
+    return sd * math.sqrt(sm[1] / na**2 + sm[2] / nb**2
+                          - (sm[0] - sm[3] - sm[4] + sm[5]) / (na * nb))
+
+
 # ----------------------------------------------------------------------------- the statistic
 def test_pair_sums_give_the_exact_covariance_of_two_segment_means():
     # Cov(sum_A, sum_B) = [S(n) - S(b) - S(n - a) + S(b - a)] / 2 for A = [0, a), B = [b, n),
@@ -76,12 +88,7 @@ def test_false_alarm_rate_on_stationary_ar1(n, tau, max_rate):
     # the exact sd of delta for AR(1) (rho(t) = a^t = exp(-t/T)) from the same pair sums:
     # the scatter of delta must match it, and the typical reported error too (measured
     # median err / exact 0.87 and 0.97; without the detrended expectation 0.8 at 15 times)
-    a_ = (tau - 1.0) / (tau + 1.0)
-    na, nb = round(0.1 * n), round(0.5 * n)
-    sm = _pair_sums((-1.0 / math.log(a_), 1.0, 0.0),
-                    np.array([n, na, nb, n - nb, n - na, n - nb - na]), n)
-    exact = 0.05 * math.sqrt(sm[1] / na**2 + sm[2] / nb**2
-                             - (sm[0] - sm[3] - sm[4] + sm[5]) / (na * nb))
+    exact = _exact_delta_sd(n, tau, 0.05)
     delta = np.array([t.delta for t in tests])
     err = np.array([t.delta_err for t in tests])
     assert 0.85 < delta.std() / exact < 1.15
@@ -380,12 +387,7 @@ def test_false_alarm_rate_of_short_windows_is_near_nominal():
     # the error's scatter sets the degrees of freedom: n_eff Var(ln(err / exact)) is
     # DRIFT_ERR_LOGVAR (3; measured 3.0 on 1000 seeds), the exact sd of delta from the pair
     # sums of rho(t) = a^t
-    a_ = (tau - 1.0) / (tau + 1.0)
-    na, nb = round(0.1 * n), round(0.5 * n)
-    sm = _pair_sums((-1.0 / math.log(a_), 1.0, 0.0),
-                    np.array([n, na, nb, n - nb, n - na, n - nb - na]), n)
-    exact = 0.05 * math.sqrt(sm[1] / na**2 + sm[2] / nb**2
-                             - (sm[0] - sm[3] - sm[4] + sm[5]) / (na * nb))
+    exact = _exact_delta_sd(n, tau, 0.05)
     ln_ratio = np.log([t.delta_err / exact for t in tests])
     n_eff = np.median([t.n_eff for t in tests])
     assert 0.5 * DRIFT_ERR_LOGVAR < n_eff * ln_ratio.var() < 1.5 * DRIFT_ERR_LOGVAR
