@@ -315,7 +315,9 @@ def load_dataset(paths: str | Path | Iterable[str | Path]):
 
 def good_points(df, *, mu: float | None = None, contact: str | None = None,
                 cohesion: str | None = None, n_particles: int | None = None):
-    """Rows usable in a fit: status ok, homogeneous, finite positive p with finite error.
+    """Rows usable in a fit: status ok, homogeneous, finite positive p with finite error; of
+    rows that repeat one scene, seed and engine (one deterministic trajectory run to different
+    lengths, e.g. a fixed-transient run and its ``transient = "auto"`` rerun) the longest.
 
     Parameters
     ----------
@@ -371,9 +373,38 @@ def good_points(df, *, mu: float | None = None, contact: str | None = None,
         drop(d["n_particles"].astype(int) != int(n_particles), f"n_particles != {n_particles}")
     if "bond" not in d:
         d["bond"] = 0.0
+    drop(_shorter_repeats(d[keep]).reindex(d.index, fill_value=False),
+         "same scene, seed and engine as a longer run (one trajectory: the longer supersedes)")
     out = d[keep].copy()
     out.attrs["excluded"] = excluded
     return out
+
+
+def _shorter_repeats(d):
+    """Mask of the rows that repeat the scene, seed and engine of a longer row (largest
+    ``strain``; the last one on a tie).  The engine is deterministic: such rows are one
+    trajectory run to different lengths (e.g. a fixed-transient run and its
+    ``transient = "auto"`` rerun, or a scene run in two sweeps), not independent runs; pooling
+    them as seed replicas would be wrong (:func:`pool_seed_replicas` refuses them)."""
+    import pandas as pd
+
+    from .dem import Scene
+
+    cols = [f.name for f in dataclasses.fields(Scene) if f.name in d]
+    if "engine" in d:
+        cols.append("engine")
+    mask = pd.Series(False, index=d.index)
+    if "seed" not in d or len(d) < 2:
+        return mask
+    order = (pd.to_numeric(d["strain"], errors="coerce").fillna(-np.inf) if "strain" in d
+             else pd.Series(0.0, index=d.index))
+    key = d[cols].astype(str).agg("|".join, axis=1)
+    pos = pd.Series(np.arange(len(d)), index=d.index)
+    best = pd.DataFrame({"key": key, "o": order, "pos": pos}).sort_values(
+        ["o", "pos"]).groupby("key").tail(1).index
+    mask[:] = True
+    mask[best] = False
+    return mask
 
 
 def _sigma_log(df, rel_floor: float) -> np.ndarray:

@@ -395,3 +395,25 @@ def test_seed_part_scaling_edge_cases(tmp_path):
     d["n_particles"] = [500, 2000, 2000]
     with pytest.raises(ValueError, match="n_particles must be > 0"):
         cal.seed_scatter(d, BASE, str(path))
+
+
+def test_good_points_keeps_the_longest_of_one_trajectory():
+    """Rows of one scene, seed and engine are one trajectory run to different lengths (the
+    engine is deterministic), e.g. a fixed-transient run and its transient='auto' rerun: the
+    longest is kept and the others are dropped with their reason, so calibrate does not meet
+    them as repeated seeds (pool_seed_replicas refuses those)."""
+    rows = [row(seed=1), row(seed=1, p=0.013), row(seed=2), row(seed=1, phi=0.63)]
+    d = frame(rows)
+    d["strain"] = [4.0, 9.0, 4.0, 4.0]
+    d["transient"] = ["fixed", "auto", "fixed", "fixed"]
+    g = cal.good_points(d)
+    assert list(g.index) == [20, 30, 40]
+    assert sum(v for k, v in g.attrs["excluded"].items() if "longer" in k) == 1
+    r = cal.replica_errors(g, BASE, min_scatter_replicas=2)   # pools seeds 1 (long) and 2
+    pooled = r[r["n_replicas"] == 2]
+    assert len(pooled) == 1 and pooled.iloc[0]["pooled_index"] == "20;30"
+    # a tie keeps the later row; rows of other engines are other trajectories
+    d["strain"] = 4.0
+    assert list(cal.good_points(d).index) == [20, 30, 40]
+    d.loc[10, "engine"] = "lammps"
+    assert list(cal.good_points(d).index) == [10, 20, 30, 40]
