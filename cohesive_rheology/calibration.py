@@ -316,8 +316,9 @@ def load_dataset(paths: str | Path | Iterable[str | Path]):
 def good_points(df, *, mu: float | None = None, contact: str | None = None,
                 cohesion: str | None = None, n_particles: int | None = None):
     """Rows usable in a fit: status ok, homogeneous, finite positive p with finite error; of
-    rows that repeat one scene, seed and engine (one deterministic trajectory run to different
-    lengths, e.g. a fixed-transient run and its ``transient = "auto"`` rerun) the longest.
+    rows that repeat one scene, seed and engine (one initial packing; with the same code one
+    trajectory run to different lengths, e.g. a fixed-transient run and its
+    ``transient = "auto"`` rerun) the longest.
 
     Parameters
     ----------
@@ -382,10 +383,11 @@ def good_points(df, *, mu: float | None = None, contact: str | None = None,
 
 def _shorter_repeats(d):
     """Mask of the rows that repeat the scene, seed and engine of a longer row (largest
-    ``strain``; the last one on a tie).  The engine is deterministic: such rows are one
-    trajectory run to different lengths (e.g. a fixed-transient run and its
-    ``transient = "auto"`` rerun, or a scene run in two sweeps), not independent runs; pooling
-    them as seed replicas would be wrong (:func:`pool_seed_replicas` refuses them)."""
+    ``strain``; the last one on a tie).  Such rows start from the same packing, and with the
+    same code the deterministic engine makes them one trajectory run to different lengths (e.g.
+    a fixed-transient run and its ``transient = "auto"`` rerun, or a scene run in two sweeps):
+    not independent runs, so pooling them as seed replicas would be wrong
+    (:func:`pool_seed_replicas` refuses them)."""
     import pandas as pd
 
     from .dem import Scene
