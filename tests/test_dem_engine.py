@@ -140,7 +140,7 @@ def test_memory_grows_linearly():
         pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T[:n].copy()
         st = make_state(sc, pos)
         arrays = [st.pos, st.vel, st.omega, st.force, st.torque, st.disp, st.nl_start, st.nl_j,
-                  st.hist, *st.scratch.values()]
+                  st.hist, st.fl_start, st.fl_j, *st.scratch.values()]
         per.append(sum(a.nbytes for a in arrays) / n)
     assert per[1] == pytest.approx(per[0], rel=0.1)
     assert per[1] < 1500  # bytes per particle

@@ -205,10 +205,11 @@ def test_lees_edwards_velocity_jump_in_relative_velocity():
     st_b.rebuild()
     out = []
     for st in (st_in, st_b):
-        K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
-                         gdot, prm, sc.dt, True, st.force, st.torque, acc, False)
+        K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.fl_start,
+                         st.fl_j, st.L, st.sf[1], gdot, prm, sc.dt, True, st.force, st.torque,
+                         acc, False)
         i_first = 0 if st.pos[0, 2] < st.pos[1, 2] or st is st_in else 0
-        out.append((st.force.copy(), st.hist[: st.n_pairs].copy(), st.torque.copy()))
+        out.append((st.force.copy(), st.hist[: st.n_near].copy(), st.torque.copy()))
     (f_in, h_in, t_in), (f_b, h_b, t_b) = out
     np.testing.assert_allclose(f_b, f_in, rtol=1e-10, atol=1e-14)
     np.testing.assert_allclose(t_b, t_in, rtol=1e-10, atol=1e-14)
@@ -234,7 +235,7 @@ def bonded_pair_run(z0: float, L: float, sc: Scene, t_end: float):
         zb = st.pos[:, 2].copy()
         advance(st, prm, dt, int(t_end / dt / nchunks), acc)
         crossed |= bool(np.any(np.abs(st.pos[:, 2] - zb) > L / 2))
-        hist_mag.append(np.linalg.norm(st.hist[: st.n_pairs], axis=1).max())
+        hist_mag.append(np.linalg.norm(st.hist[: st.n_near], axis=1).max())
         dx, dy, dz = K.min_image(*(st.pos[0] - st.pos[1]), L, st.sf[1])
         seps.append(math.sqrt(dx * dx + dy * dy + dz * dz))
     return np.array(hist_mag), np.array(seps), crossed, st
@@ -256,26 +257,35 @@ def test_contact_history_survives_boundary_crossing_and_rewrap():
 
 
 def test_neighbor_list_matches_brute_force_under_shear():
-    # The O(N) cell search finds every pair within r_list, across the LE boundary too.
+    # The O(N) cell search finds every pair within r_list, across the LE boundary too: those
+    # closer than r_near = d + skin in the near list, the others in the far list.
     sc = Scene(gamma_hat=0.05, cohesion="vdw", bond=1e-3, **BIG)
     rng = np.random.default_rng(7)
     L = 5.3
     pos = rng.random((300, 3)) * L
     st = make_state(sc, pos, box_length=L, gdot=sc.shear_rate)
+    assert st.r_near == pytest.approx(sc.diameter + st.skin) and st.r_near < st.r_list
     for off in (0.0, 1.234, 4.9):
         st.sf[1] = off
         st.rebuild()
-        found = set()
+        near = set()
+        far = set()
         for i in range(st.n):
             for k in range(st.nl_start[i], st.nl_start[i + 1]):
-                found.add((i, int(st.nl_j[k])))
-        brute = set()
+                near.add((i, int(st.nl_j[k])))
+            for k in range(st.fl_start[i], st.fl_start[i + 1]):
+                far.add((i, int(st.fl_j[k])))
+        brute_near = set()
+        brute_far = set()
         for i in range(st.n):
             for j in range(i + 1, st.n):
                 dx, dy, dz = K.min_image(*(st.pos[i] - st.pos[j]), L, off)
-                if dx * dx + dy * dy + dz * dz < st.r_list**2:
-                    brute.add((i, j))
-        assert found == brute
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 < st.r_near**2:
+                    brute_near.add((i, j))
+                elif r2 < st.r_list**2:
+                    brute_far.add((i, j))
+        assert near == brute_near and far == brute_far and far
 
 
 def test_list_rebuild_carries_history_and_orders_rows_by_distance():
@@ -285,7 +295,7 @@ def test_list_rebuild_carries_history_and_orders_rows_by_distance():
     rng = np.random.default_rng(11)
     L = 5.3
     st = make_state(sc, rng.random((300, 3)) * L, box_length=L, gdot=sc.shear_rate)
-    m = st.n_pairs
+    m = st.n_near
     st.hist[:m] = rng.normal(size=(m, 3))
     old = {(i, int(st.nl_j[k])): st.hist[k].copy()
            for i in range(st.n) for k in range(st.nl_start[i], st.nl_start[i + 1])}

@@ -30,6 +30,7 @@ import pytest
 
 from cohesive_rheology.dem import _kernels as K
 from cohesive_rheology.dem.engine import (
+    CHECKPOINT_FORMAT,
     DEMBlowUpError,
     DEMState,
     RunInterrupted,
@@ -91,8 +92,9 @@ def test_legacy_checkpoint_resumes_bit_for_bit(tmp_path, checkpoints):
     assert res.shear_stress == ref.shear_stress
     # and what it writes now is the current format
     with np.load(ck, allow_pickle=False) as z:
-        assert json.loads(str(z["meta"]))["format"] == 2
+        assert json.loads(str(z["meta"]))["format"] == CHECKPOINT_FORMAT == 3
         assert z["sf"].shape == (6,)
+        assert "fl_start" in z.files and "fl_j" in z.files
 
 
 def _corrupt(arrays: dict, name: str, value) -> dict:
@@ -121,14 +123,90 @@ def test_inconsistent_checkpoint_arrays_are_refused(checkpoints):
         "'vel'": _corrupt(arrays, "vel", arrays["vel"][:-1]),
         "'hist'": _corrupt(arrays, "hist", arrays["hist"][:-1]),
         "ncell": _corrupt(arrays, "scalars", arrays["scalars"] * np.r_[1, 1, 1, 1, 50, 1, 1, 1]),
+        "fl_j": _corrupt(arrays, "fl_j", np.r_[arrays["fl_j"], n]),
+        "fl_start": _corrupt(arrays, "fl_start", arrays["fl_start"][:-1]),
     }
     for what, a in cases.items():
         with pytest.raises(ValueError, match=what):
             DEMState.from_arrays(SCENE, a)
+    # a format-3 checkpoint without its far list is refused
+    a = {k: v for k, v in arrays.items() if k not in ("fl_start", "fl_j")}
+    with pytest.raises(ValueError, match="fl_start"):
+        DEMState.from_arrays(SCENE, a, far_list_required=True)
 
 
-def _state():
-    sc = SCENE
+def _one_list_copy(src: Path, dst: Path) -> None:
+    """Rewrite checkpoint ``src`` as the engine before the near/far split wrote it: format 2,
+    all pairs in one list (each row: its near pairs, then its far pairs, far springs zero)."""
+    with np.load(src, allow_pickle=False) as z:
+        a = {k: z[k] for k in z.files}
+    n = a["nl_start"].shape[0] - 1
+    start, js, hs = [0], [], []
+    for i in range(n):
+        p, q = a["nl_start"][i], a["nl_start"][i + 1]
+        fp, fq = a["fl_start"][i], a["fl_start"][i + 1]
+        js += list(a["nl_j"][p:q]) + list(a["fl_j"][fp:fq])
+        hs += list(a["hist"][p:q]) + [np.zeros(3)] * int(fq - fp)
+        start.append(len(js))
+    a["nl_start"] = np.array(start, np.int64)
+    a["nl_j"] = np.array(js, np.int64)
+    a["hist"] = np.array(hs).reshape(-1, 3)
+    a["capacity"] = np.array([len(js) + 100])
+    for k in ("fl_start", "fl_j", "far_capacity"):
+        del a[k]
+    meta = json.loads(str(a["meta"]))
+    meta["format"] = 2
+    a["meta"] = np.array(json.dumps(meta))
+    np.savez(dst, **a)
+
+
+def test_one_list_checkpoint_of_a_vdw_scene_is_split_at_load(tmp_path):
+    # a format-2 checkpoint (one pair list) of a vdW scene: the list is rebuilt into near and
+    # far lists at load, the springs of the touching pairs carried over; the forces are those
+    # of the state that was written, and the run resumes
+    sc = SCENE.replace(cohesion="vdw", bond=1e-3)
+    ck = tmp_path / "run.npz"
+    with pytest.raises(RunInterrupted):
+        run_builtin(sc, checkpoint=ck, checkpoint_every=1e9, _interrupt_at_strain=0.2, **RUN)
+    old = tmp_path / "old.npz"
+    _one_list_copy(ck, old)
+    cur, _, _ = _load_checkpoint(ck, sc)
+    st, rows, _ = _load_checkpoint(old, sc)
+    assert rows and cur.n_far > 0 and st.n_far > 0
+    prm = kernel_params(sc)
+    out = []
+    for s_ in (cur, st):
+        f = np.zeros_like(s_.force)
+        t = np.zeros_like(s_.torque)
+        a = np.zeros(K.N_ACC)
+        K.compute_forces(s_.pos, s_.vel, s_.omega, s_.nl_start, s_.nl_j, s_.hist, s_.fl_start,
+                         s_.fl_j, s_.L, s_.sf[1], s_.gdot, prm, sc.dt, False, f, t, a, True)
+        out.append((f, t, a))
+    for x, y in zip(*out):
+        np.testing.assert_allclose(y, x, rtol=0, atol=1e-12 * np.abs(x).max())
+    # the same touching pairs with the same springs (near lists of both hold all of them)
+    def springs(s_):
+        return {(i, int(s_.nl_j[k])): tuple(s_.hist[k]) for i in range(s_.n)
+                for k in range(s_.nl_start[i], s_.nl_start[i + 1]) if np.any(s_.hist[k])}
+    assert springs(st) == springs(cur) and springs(cur)
+    res = run_builtin(sc, checkpoint=old, **RUN)
+    ref = run_builtin(sc, checkpoint=ck, **RUN)
+    assert res.steps == ref.steps  # (the list build at load changes the round-off only)
+    assert np.isfinite(res.pressure) and res.pressure > 0.0
+
+
+def test_one_list_checkpoint_without_vdw_resumes_bit_for_bit(tmp_path, checkpoints):
+    # without vdW every pair is near: the one list of a format-2 checkpoint is used as it is
+    ck, _, ref = checkpoints
+    old = tmp_path / "old.npz"
+    _one_list_copy(ck, old)
+    res = run_builtin(SCENE, checkpoint=old, **RUN)
+    assert res.steps == ref.steps
+    assert res.pressure == ref.pressure
+    assert res.shear_stress == ref.shear_stress
+
+
+def _state(sc=SCENE):
     m = 4
     g = (np.arange(m) + 0.5) * sc.box_length / m
     pos = np.array(np.meshgrid(g, g, g, indexing="ij")).reshape(3, -1).T[: sc.n_particles]
@@ -145,29 +223,39 @@ def test_run_steps_refuses_a_short_float_state_before_writing():
     sf5 = st.sf[:5].copy()
     with pytest.raises(ValueError, match="sf must hold"):
         K.run_steps(st.pos, st.vel, st.omega, st.force, st.torque, st.disp, st.nl_start, st.nl_j,
-                    st.hist, s["nb_start"], s["nb_j"], s["nb_hist"], s["head"], s["nxt"],
-                    s["stamp"], st.L, st.ncell, st.r_list, st.skin, st.gdot,
-                    kernel_params(SCENE), SCENE.dt, 10, sf5, np.zeros(K.N_ACC), 0.25, 10.0, 1)
+                    st.hist, st.fl_start, st.fl_j, s["nb_start"], s["nb_j"], s["nb_hist"],
+                    s["nbf_start"], s["nbf_j"], s["head"], s["nxt"], s["stamp"], st.L, st.ncell,
+                    st.r_list, st.r_near, st.skin, st.gdot, kernel_params(SCENE), SCENE.dt, 10,
+                    sf5, np.zeros(K.N_ACC), 0.25, 10.0, 1)
     np.testing.assert_array_equal(st.pos, before)
 
 
-def test_tiny_capacity_grows_and_drops_no_pair():
-    # a pair list with room for 4 pairs must be grown (NEED_CAPACITY, step redone) and give
-    # exactly the trajectory of a list that was large enough from the start
-    prm = kernel_params(SCENE)
-    a = _state()
-    b = _state()
+@pytest.mark.parametrize("cohesion", [{}, {"cohesion": "vdw", "bond": 1e-3}])
+def test_tiny_capacity_grows_and_drops_no_pair(cohesion):
+    # pair lists with room for 4 pairs must be grown (NEED_CAPACITY / NEED_FAR_CAPACITY, step
+    # redone) and give exactly the trajectory of lists that were large enough from the start
+    sc = SCENE.replace(**cohesion)
+    prm = kernel_params(sc)
+    a = _state(sc)
+    b = _state(sc)
     b.nl_j = b.nl_j[:4].copy()
     b.hist = b.hist[:4].copy()
-    b.nl_start[:] = 0  # an empty, consistent list: rebuilt at the first step
+    b.fl_j = b.fl_j[:4].copy()
+    b.nl_start[:] = 0  # empty, consistent lists: rebuilt at the first step
+    b.fl_start[:] = 0
     b.sf[4] = 10.0  # force that rebuild
     b.scratch = {}
     a.sf[4] = 10.0
     for _ in range(5):
-        advance(a, prm, SCENE.dt, 40, np.zeros(K.N_ACC))
-        advance(b, prm, SCENE.dt, 40, np.zeros(K.N_ACC))
-    assert b.nl_j.shape[0] >= b.n_pairs > 4
-    assert b.n_pairs == a.n_pairs
+        advance(a, prm, sc.dt, 40, np.zeros(K.N_ACC))
+        advance(b, prm, sc.dt, 40, np.zeros(K.N_ACC))
+    assert b.nl_j.shape[0] >= b.n_near > 4
+    assert b.fl_j.shape[0] >= b.n_far
+    if cohesion:
+        assert b.n_far > 4
+    else:
+        assert b.n_far == 0  # no vdW: r_list = d + skin, every pair is near
+    assert (b.n_near, b.n_far) == (a.n_near, a.n_far)
     np.testing.assert_array_equal(a.pos, b.pos)
     np.testing.assert_array_equal(a.vel, b.vel)
 
@@ -188,10 +276,11 @@ def test_position_outside_the_box_is_refused_at_the_build():
         st.rebuild()
     st = _state()
     st.pos[9, 2] = -3.0 * st.L
-    m = K.build_neighbor_list(st.pos, st.L, 0.0, st.r_list, st.ncell, st.scratch["head"],
-                              st.scratch["nxt"], st.scratch["stamp"], st.nl_start, st.nl_j,
-                              st.hist, st.scratch["nb_start"], st.scratch["nb_j"],
-                              st.scratch["nb_hist"])
+    m, _ = K.build_neighbor_list(st.pos, st.L, 0.0, st.r_list, st.r_near, st.ncell,
+                                 st.scratch["head"], st.scratch["nxt"], st.scratch["stamp"],
+                                 st.nl_start, st.nl_j, st.hist, st.scratch["nb_start"],
+                                 st.scratch["nb_j"], st.scratch["nb_hist"],
+                                 st.scratch["nbf_start"], st.scratch["nbf_j"])
     assert m == -1 - 9
 
 
@@ -223,10 +312,23 @@ BOUNDSCHECKED = textwrap.dedent(
     sf = st.sf.copy()
     sf[4] = 10.0  # rebuild at once
     out = K.run_steps(st.pos, st.vel, st.omega, st.force, st.torque, st.disp, st.nl_start,
-                      st.nl_j, st.hist, s["nb_start"], s["nb_j"][:3].copy(), s["nb_hist"][:3].copy(),
-                      s["head"], s["nxt"], s["stamp"], st.L, st.ncell, st.r_list, st.skin, st.gdot,
+                      st.nl_j, st.hist, st.fl_start, st.fl_j, s["nb_start"], s["nb_j"][:3].copy(),
+                      s["nb_hist"][:3].copy(), s["nbf_start"], s["nbf_j"], s["head"], s["nxt"],
+                      s["stamp"], st.L, st.ncell, st.r_list, st.r_near, st.skin, st.gdot,
                       kernel_params(SCENE), SCENE.dt, 5, sf, np.zeros(K.N_ACC), 0.25, 10.0, 1)
     assert out[0] == K.NEED_CAPACITY and out[3] > 3, out
+    # the same for the far list of a vdW scene
+    sc = SCENE.replace(cohesion="vdw", bond=1e-3)
+    st = make_state(sc, np.load(ck)["pos"])
+    s = st.scratch
+    sf = st.sf.copy()
+    sf[4] = 10.0
+    out = K.run_steps(st.pos, st.vel, st.omega, st.force, st.torque, st.disp, st.nl_start,
+                      st.nl_j, st.hist, st.fl_start, st.fl_j, s["nb_start"], s["nb_j"],
+                      s["nb_hist"], s["nbf_start"], s["nbf_j"][:3].copy(), s["head"], s["nxt"],
+                      s["stamp"], st.L, st.ncell, st.r_list, st.r_near, st.skin, st.gdot,
+                      kernel_params(sc), sc.dt, 5, sf, np.zeros(K.N_ACC), 0.25, 10.0, 1)
+    assert out[0] == K.NEED_FAR_CAPACITY and out[3] > 3, out
     # extreme scenes, short: they may blow up (clear error) but never index out of bounds
     for kw in (dict(phi=0.64, gamma_hat=0.3, contact="hookean", cohesion="vdw", bond=1e-2),
                dict(phi=0.50, gamma_hat=0.3, contact="hertz", cohesion="vdw", bond=1e-2),

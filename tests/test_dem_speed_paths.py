@@ -4,9 +4,11 @@
 list in chunks, SIMD loops over blocks of touching pairs and of vdW pairs, scatter), which
 sums the contributions in another order than one scalar loop over the pairs.  Here the
 scalar loop of the previous engine version (the contact law of Eqs. (1)-(2), vdW Eq. (3),
-Rognon Eq. (4), Lees-Edwards velocity jump) is the reference: on sheared dense states, with
-pairs straddling the Lees-Edwards boundary, forces, torques and the virial must agree to
-round-off and the springs (contact history) bit for bit.
+Rognon Eq. (4), Lees-Edwards velocity jump) over one list of all pairs is the reference for
+the near list (contact and vdW paths) plus the far list (vdW only): on sheared dense states,
+with pairs straddling the Lees-Edwards boundary, forces, torques and the virial must agree to
+round-off and the springs (contact history) bit for bit.  The far list must hold no touching
+pair at any step (the rebuild criterion, ``_kernels.build_neighbor_list``).
 """
 
 from __future__ import annotations
@@ -226,17 +228,53 @@ def _pairs_across_le_boundary(st: DEMState) -> int:
     return n
 
 
+def merged_list(st):
+    """One CSR list of all pairs (each row: its near pairs, then its far pairs; far springs
+    zero) and the index of every near pair in it."""
+    start = [0]
+    js = []
+    hs = []
+    where = np.empty(st.n_near, np.int64)
+    for i in range(st.n):
+        a, b = st.nl_start[i], st.nl_start[i + 1]
+        where[a:b] = len(js) + np.arange(b - a)
+        js.extend(st.nl_j[a:b])
+        hs.extend(st.hist[a:b])
+        fa, fb = st.fl_start[i], st.fl_start[i + 1]
+        js.extend(st.fl_j[fa:fb])
+        hs.extend(np.zeros((fb - fa, 3)))
+        start.append(len(js))
+    return (np.array(start, np.int64), np.array(js, np.int64), np.array(hs).reshape(-1, 3), where)
+
+
+def reference_on_both_lists(st, prm, dt, update_hist, f, t, a, do_acc):
+    """The scalar reference over the near and far pairs of ``st`` in one list; returns the
+    overlap, the near pairs' springs and the far pairs' springs (must stay zero)."""
+    start, js, h, where = merged_list(st)
+    md = reference_pair_forces(st.pos, st.vel, st.omega, start, js, h, st.L, st.sf[1], st.gdot,
+                               prm, dt, update_hist, f, t, a, do_acc)
+    far = np.ones(h.shape[0], bool)
+    far[where] = False
+    return md, h[where], h[far]
+
+
 def _both(st, scene, update_hist):
     prm = kernel_params(scene)
     out = []
-    for fn in (reference_pair_forces, K.compute_forces):
-        f = np.zeros_like(st.force)
-        t = np.zeros_like(st.torque)
-        a = np.zeros(K.N_ACC)
-        h = st.hist.copy()
-        md = fn(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, h, st.L, st.sf[1], st.gdot,
-                prm, scene.dt, update_hist, f, t, a, True)
-        out.append((f, t, h, a, md))
+    f = np.zeros_like(st.force)
+    t = np.zeros_like(st.torque)
+    a = np.zeros(K.N_ACC)
+    md, h, hfar = reference_on_both_lists(st, prm, scene.dt, update_hist, f, t, a, True)
+    assert not np.any(hfar)
+    out.append((f, t, h, a, md))
+    f = np.zeros_like(st.force)
+    t = np.zeros_like(st.torque)
+    a = np.zeros(K.N_ACC)
+    h = st.hist.copy()
+    md = K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, h, st.fl_start,
+                          st.fl_j, st.L, st.sf[1], st.gdot, prm, scene.dt, update_hist, f, t, a,
+                          True)
+    out.append((f, t, h[:st.n_near], a, md))
     return out
 
 
@@ -246,8 +284,9 @@ def _both(st, scene, update_hist):
 def test_blocked_pair_loop_equals_scalar_reference(sheared, variant, update_hist):
     scene = BASE.replace(**variant)
     assert sheared.sf[1] != 0.0 and _pairs_across_le_boundary(sheared) > 0
+    assert sheared.n_far > sheared.n  # the far list is exercised
     (f0, t0, h0, a0, m0), (f1, t1, h1, a1, m1) = _both(sheared, scene, update_hist)
-    assert np.count_nonzero(np.any(h0[:sheared.n_pairs] != 0.0, axis=1)) > sheared.n  # springs
+    assert np.count_nonzero(np.any(h0 != 0.0, axis=1)) > sheared.n  # springs
     np.testing.assert_allclose(f1, f0, rtol=0, atol=1e-12 * np.abs(f0).max())
     np.testing.assert_allclose(t1, t0, rtol=0, atol=1e-12 * np.abs(t0).max())
     np.testing.assert_allclose(a1, a0, rtol=0, atol=1e-12 * np.abs(a0).max())
@@ -265,13 +304,42 @@ def test_time_loop_keeps_pair_rows_in_step_with_rebuilds(sheared):
     st.rebuilds = 0
     advance(st, prm, scene.dt, 400, np.zeros(K.N_ACC), 4)
     assert st.rebuilds >= 2
+    assert st.n_far > st.n
     f = np.zeros_like(st.force)
     t = np.zeros_like(st.torque)
-    h = st.hist.copy()
-    reference_pair_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, h, st.L, st.sf[1],
-                          st.gdot, prm, scene.dt, False, f, t, np.zeros(K.N_ACC), False)
+    reference_on_both_lists(st, prm, scene.dt, False, f, t, np.zeros(K.N_ACC), False)
     np.testing.assert_allclose(st.force, f, rtol=0, atol=1e-9 * np.abs(f).max())
     np.testing.assert_allclose(st.torque, t, rtol=0, atol=1e-9 * np.abs(t).max())
+
+
+@njit(error_model="numpy", fastmath={"contract"})
+def _closest_far_pair(pos, fl_start, fl_j, L, offset):
+    r2min = np.inf
+    for i in range(pos.shape[0]):
+        for k in range(fl_start[i], fl_start[i + 1]):
+            j = fl_j[k]
+            dx, dy, dz = K.min_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                                     pos[i, 2] - pos[j, 2], L, offset)
+            r2min = min(r2min, dx * dx + dy * dy + dz * dz)
+    return math.sqrt(r2min)
+
+
+@pytest.mark.parametrize("gamma_hat", [0.05, 0.1])
+def test_far_pairs_never_touch_between_builds(sheared, gamma_hat):
+    # the far list (pairs beyond d + skin at the build) has no contact path: the rebuild
+    # criterion must keep every far pair apart (r >= d) at every step until the next build,
+    # also at a shear rate where the affine term of the criterion dominates
+    scene = BASE.replace(gamma_hat=gamma_hat)
+    st = DEMState.from_arrays(scene, sheared.arrays())
+    st.gdot = scene.shear_rate
+    prm = kernel_params(scene)
+    rmin = np.inf
+    st.rebuilds = 0
+    for _ in range(300):
+        advance(st, prm, scene.dt, 1, np.zeros(K.N_ACC), 1)
+        rmin = min(rmin, _closest_far_pair(st.pos, st.fl_start, st.fl_j, st.L, st.sf[1]))
+    assert st.rebuilds >= 3 and st.n_far > st.n
+    assert rmin >= st.diam, rmin
 
 
 def test_pair_rows():

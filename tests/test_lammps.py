@@ -279,6 +279,8 @@ def test_forces_and_stress_match_builtin_on_same_configuration(kw, tmp_path, mon
         st.nl_start,
         st.nl_j,
         st.hist,
+        st.fl_start,
+        st.fl_j,
         st.L,
         st.sf[1],
         st.gdot,

@@ -117,30 +117,35 @@ def _copy_state(sc, src):
     a["scalars"] = scal
     st = DEMState.from_arrays(sc, a)
     st.rebuild()
-    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
-                     st.gdot, kernel_params(sc), sc.dt, False, st.force, st.torque,
-                     np.zeros(K.N_ACC), False)
+    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.fl_start,
+                     st.fl_j, st.L, st.sf[1], st.gdot, kernel_params(sc), sc.dt, False, st.force,
+                     st.torque, np.zeros(K.N_ACC), False)
     return st
 
 
-def _pair_loop(state, prm, dt, update_hist=True, do_acc=False, nl=None):
+def _pair_loop(state, prm, dt, update_hist=True, do_acc=False, nl=None, fl=None):
     """A callable that runs the pair loop of the time loop alone (``_kernels._pair_forces``,
     with its scratch arrays and the row of every pair prepared once, as ``run_steps`` holds
-    them) on the frozen ``state``, or on the list ``nl = (nl_start, nl_j, hist)``; forces and
+    them) on the frozen ``state``'s near and far lists, or on the near list
+    ``nl = (nl_start, nl_j, hist)`` and the far list ``fl = (fl_start, fl_j)``; forces and
     torques go to throw-away arrays."""
     from cohesive_rheology.dem import _kernels as K
 
     start, nl_j, hist = (state.nl_start, state.nl_j, state.hist) if nl is None else nl
+    fstart, fl_j = (state.fl_start, state.fl_j) if fl is None else fl
     f = np.zeros_like(state.force)
     t = np.zeros_like(state.torque)
     a = np.zeros(K.N_ACC)
     fb, ib = K.pair_scratch()
     pi = np.empty(max(int(start[-1]), 1), np.int64)
     K.pair_rows(start, state.n, pi)
+    fpi = np.empty(max(int(fstart[-1]), 1), np.int64)
+    K.pair_rows(fstart, state.n, fpi)
 
     def go():
-        K._pair_forces(state.pos, state.vel, state.omega, start, nl_j, hist, state.L,
-                       state.sf[1], state.gdot, prm, dt, update_hist, f, t, a, do_acc, fb, ib, pi)
+        K._pair_forces(state.pos, state.vel, state.omega, start, nl_j, hist, fstart, fl_j,
+                       state.L, state.sf[1], state.gdot, prm, dt, update_hist, f, t, a, do_acc,
+                       fb, ib, pi, fpi)
     return go
 
 
@@ -403,13 +408,13 @@ def profile(steps: int) -> list[dict]:
         return s, nin, nc
 
     def sublist(st, kind_of, kind):
-        """The pairs of the list whose kind (0 touching, 1 inside r_c, 2 skin only) is
-        ``kind``, as a CSR list with their springs."""
-        keep = kind_of[: st.n_pairs] == kind
+        """The near pairs whose kind (0 touching, 1 inside r_c, 2 skin only) is ``kind``, as a
+        CSR list with their springs."""
+        keep = kind_of[: st.n_near] == kind
         rows = np.repeat(np.arange(st.n), np.diff(st.nl_start))
         counts = np.bincount(rows[keep], minlength=st.n)
         start = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-        return start, st.nl_j[: st.n_pairs][keep].copy(), st.hist[: st.n_pairs][keep].copy()
+        return start, st.nl_j[: st.n_near][keep].copy(), st.hist[: st.n_near][keep].copy()
 
     @njit(cache=True, error_model="numpy", fastmath={"contract"})
     def pair_kinds(pos, nl_start, nl_j, L, offset, rc2, d2, out):
@@ -458,7 +463,10 @@ def profile(steps: int) -> list[dict]:
         prm_off[K.P_COH] = K.COH_NONE
         rc2 = sc.r_cut**2
         d2 = sc.diameter**2
-        _, nin, nc = traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2)
+        _, nin_n, nc = traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2)
+        _, nin_f, nc_f = traverse(st.pos, st.fl_start, st.fl_j, st.L, st.sf[1], rc2, d2)
+        assert nc_f == 0  # no far pair touches
+        nin = nin_n + nin_f
         m = st.n_pairs
         # list build (with and without carrying the history over)
         st._ensure_scratch()
@@ -467,15 +475,17 @@ def profile(steps: int) -> list[dict]:
 
         def build(old_start):
             def go():
-                K.build_neighbor_list(st.pos, st.L, st.sf[1], st.r_list, st.ncell, sc_["head"],
-                                      sc_["nxt"], sc_["stamp"], old_start, st.nl_j, st.hist,
-                                      sc_["nb_start"], sc_["nb_j"], sc_["nb_hist"])
+                K.build_neighbor_list(st.pos, st.L, st.sf[1], st.r_list, st.r_near, st.ncell,
+                                      sc_["head"], sc_["nxt"], sc_["stamp"], old_start, st.nl_j,
+                                      st.hist, sc_["nb_start"], sc_["nb_j"], sc_["nb_hist"],
+                                      sc_["nbf_start"], sc_["nbf_j"])
             return go
 
         # integration + LE shift/wrap: the time loop with an empty pair list, no rebuild
         def integ():
             s = fresh()
             s.nl_start[:] = 0
+            s.fl_start[:] = 0
             s.skin = 1e9
             advance(s, prm, sc.dt, nstep, np.zeros(K.N_ACC), 4)
 
@@ -486,20 +496,25 @@ def profile(steps: int) -> list[dict]:
         # every part timed in turn within each round (interleaved), best of the rounds: a
         # shared machine's load then biases no part against another
         # the force loop on the pairs of one kind only (same state): cost per pair of each kind
-        kinds = np.empty(st.n_pairs, np.int64)
+        kinds = np.empty(st.n_near, np.int64)
         pair_kinds(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2, kinds)
         kind_lists = {kd: sublist(st, kinds, kd) for kd in range(3)}
+        no_far = (np.zeros(n + 1, np.int64), np.zeros(1, np.int64))
+        no_near = (np.zeros(n + 1, np.int64), np.zeros(1, np.int64), np.zeros((1, 3)))
 
         def forces_kind(kd):  # (the springs of these copies may grow: the Coulomb limit caps them)
-            return _pair_loop(st, prm, sc.dt, nl=kind_lists[kd])
+            if kd == 3:  # the far list alone
+                return _pair_loop(st, prm, sc.dt, nl=no_near)
+            return _pair_loop(st, prm, sc.dt, nl=kind_lists[kd], fl=no_far)
 
         parts = {
             "k0": (forces_kind(0), 100, 1), "k1": (forces_kind(1), 100, 1),
-            "k2": (forces_kind(2), 100, 1),
+            "k2": (forces_kind(2), 100, 1), "k3": (forces_kind(3), 100, 1),
             "step": (whole, 1, nstep), "f": (forces(prm, True, False), 100, 1),
             "fa": (forces(prm, True, True), 100, 1), "fr": (forces(prm, False, False), 100, 1),
             "foff": (forces(prm_off, True, False), 100, 1),
-            "tr": (lambda: traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2), 100, 1),
+            "tr": (lambda: (traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2),
+                            traverse(st.pos, st.fl_start, st.fl_j, st.L, st.sf[1], rc2, d2)), 100, 1),
             "b": (build(st.nl_start), 10, 1), "b0": (build(empty_start), 10, 1),
             "int": (integ, 1, nstep), "s": (lambda: obs.sample(st, acc1, nb), 20, 1),
         }
@@ -518,7 +533,8 @@ def profile(steps: int) -> list[dict]:
         sample_every = int(min(2000, max(50, steps // 1000)))
         t_force = 0.75 * t_f + 0.25 * t_fa  # stresses accumulated every 4th step
         row = dict(
-            scene=label, n_particles=n, pairs=m, contacts=nc, vdw_only_pairs=nin - nc,
+            scene=label, n_particles=n, pairs=m, near_pairs=st.n_near, far_pairs=st.n_far,
+            contacts=nc, vdw_only_pairs=nin - nc,
             skin_pairs=m - nin, z=2.0 * nc / n, rebuild_every_steps=every,
             step_us=t_step * us, force_loop_us=t_force * us, force_virial_extra_us=(t_fa - t_f) * us,
             traversal_us=t_tr * us, history_update_us=(t_f - t_fr) * us,
@@ -527,15 +543,16 @@ def profile(steps: int) -> list[dict]:
             integration_us=t_int * us, sampling_per_step_us=t_s / sample_every * us,
             sample_every=sample_every,
         )
-        for kd, name in enumerate(("contact", "vdw_only", "skin")):
-            npk = int(kind_lists[kd][0][-1])
+        for kd, name in enumerate(("contact", "vdw_only", "skin", "far")):
+            npk = int(kind_lists[kd][0][-1]) if kd < 3 else st.n_far
             row[f"force_{name}_pairs_us"] = tb[f"k{kd}"] * us
             row[f"force_per_{name}_pair_ns"] = tb[f"k{kd}"] / npk * 1e9 if npk else float("nan")
         row["remainder_us"] = row["step_us"] - row["force_loop_us"] - row["build_per_step_us"] - row["integration_us"]
         rows.append(row)
         print(f"--- {label}: {m} listed pairs ({m / n:.2f} per particle): {nc} contacts (Z = "
               f"{2 * nc / n:.2f}), {nin - nc} inside s_max not touching, {m - nin} in the skin "
-              f"only; r_list = {st.r_list:.3f} d")
+              f"only; r_list = {st.r_list:.3f} d; {st.n_near} near pairs (r < {st.r_near:.3f} d "
+              f"at the build), {st.n_far} far pairs (vdW only)")
         pct = lambda x: f"{x / row['step_us'] * 100:5.1f} %"  # noqa: E731
         print(f"  time step, all included        {row['step_us']:7.1f} us  ({n / t_step:.3g} particle-steps/s)")
         print(f"  force loop                     {row['force_loop_us']:7.1f} us  {pct(row['force_loop_us'])}"
@@ -544,9 +561,10 @@ def profile(steps: int) -> list[dict]:
         print(f"    contact + cohesion physics   {row['force_loop_us'] - row['traversal_us']:7.1f} us  "
               f"({(row['force_loop_us'] - row['traversal_us']) / max(nc, 1) * 1e3:.1f} ns per contact incl. vdW pairs)")
         print(f"    of which vdW force           {row['vdw_force_us']:7.1f} us  (vdW on - off, same list)")
-        print("    force loop on one kind of pair alone: "
+        print("    force loop on one kind of pair alone (near list: contact, vdW only, skin "
+              "only; the far list): "
               + ", ".join(f"{name} {row[f'force_per_{name}_pair_ns']:.1f} ns per pair"
-                          for name in ("contact", "vdw_only", "skin")))
+                          for name in ("contact", "vdw_only", "skin", "far")))
         print(f"    of which history update      {row['history_update_us']:7.1f} us  (springs advanced and stored vs read only)")
         print(f"    stress virial (every 4th)    {0.25 * row['force_virial_extra_us']:7.1f} us")
         print(f"  list build                     {row['build_us']:7.1f} us  every {every:.0f} steps "

@@ -10,10 +10,15 @@ Conventions
   crossing a z boundary keeps its peculiar velocity.  The relative velocity of a pair is
   ``c_i - c_j + gdot dz e_x`` with ``dz`` the minimum-image separation, which contains the LE
   velocity jump for pairs straddling the boundary.
-* Pairs live in a half Verlet list (CSR: ``nl_start``, ``nl_j``, ``i < j``) of all pairs within
-  ``r_list = r_cut + skin``, built from a cell list in O(N).  The tangential spring of each pair
-  (contact history) is stored with the pair and carried over to the new list at every rebuild,
-  so it survives boundary crossings and re-wraps of the LE shift.
+* Pairs live in two half Verlet lists (CSR, ``i < j``) of all pairs within
+  ``r_list = r_cut + skin``, built together from a cell list in O(N): the *near* list
+  (``nl_start``, ``nl_j``, with the tangential spring ``hist`` of each pair) of the pairs
+  closer than ``r_near = d + skin`` at the build, and the *far* list (``fl_start``, ``fl_j``,
+  no history) of the others, which cannot touch before the next build (see
+  :func:`build_neighbor_list`) and feel only the vdW force Eq. (3).  Without vdW
+  ``r_list = r_near`` and the far list is empty.  The contact history is carried over to the
+  new near list at every rebuild, so it survives boundary crossings and re-wraps of the LE
+  shift.
 * Contact law Eqs. (1)-(2) (LAMMPS gran/hooke/history and gran/hertz/history): normal
   ``f(delta d/4) [k_n delta - gamma_n m_eff v_n]``, tangential ``-f k_t u_t`` (gamma_t = 0),
   ``|F_t| <= mu |F_n|`` with F_n the contact force of Eq. (1); u_t is projected onto the
@@ -60,12 +65,15 @@ COH_ROGNON = 2
 
 # run_steps status codes
 OK = 0
+#: the near list (``nl_j``/``hist`` and the build arrays ``nb_j``/``nb_hist``) is full
 NEED_CAPACITY = 1
 OVERLAP_BLOWUP = 2
 VELOCITY_BLOWUP = 3
 #: a position is not finite or lies outside [0, L]^3 (the particle index is returned instead of
 #: a capacity); no cell index is computed from it
 BAD_POSITION = 4
+#: the far list (``fl_j`` and the build array ``nbf_j``) is full
+NEED_FAR_CAPACITY = 5
 
 # float state ``sf`` of run_steps: [time, LE offset, time of last build, max speed,
 # max displacement since build, step counter]
@@ -205,35 +213,63 @@ def _wrap_cell(c, ncell):
     return c
 
 
+def near_range(diam: float, skin: float, r_list: float) -> float:
+    """Range ``r_near = min(d + skin, r_list)`` of the near pair list: a pair farther apart
+    than this at a list build cannot touch before the next build (:func:`build_neighbor_list`)."""
+    return min(diam + skin, r_list)
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def build_neighbor_list(
-    pos, L, offset, r_list, ncell, head, nxt, stamp,
-    old_start, old_j, old_hist, new_start, new_j, new_hist,
+    pos, L, offset, r_list, r_near, ncell, head, nxt, stamp,
+    old_start, old_j, old_hist, new_start, new_j, new_hist, new_fstart, new_fj,
 ):
-    """Half Verlet list of pairs within ``r_list`` from a cell list, O(N).
+    """Half Verlet lists of the pairs within ``r_list`` from a cell list, O(N): the pairs
+    closer than ``r_near`` into the near list (``new_start``, ``new_j``, ``new_hist``), the
+    others into the far list (``new_fstart``, ``new_fj``, no history), in one pass.
 
-    History of pairs already in the old list is copied over.  Returns the number of pairs;
-    if it exceeds the capacity of ``new_j``/``new_hist`` nothing beyond capacity is written and
-    the caller must enlarge the arrays and build again.  Returns ``-1 - i`` (nothing built)
-    if particle ``i`` has a position that is not finite or lies outside ``[0, L]^3``: a cell
-    index computed from it would point outside the cell arrays.  Raises ``ValueError`` if the
-    arrays do not have the lengths the list needs.
+    Why a far pair needs no contact path (``r_near = d + skin``, :func:`near_range`):
+    :func:`run_steps` rebuilds the lists before any step after which
+    ``2 D + |gdot| r_list t_since`` could exceed ``skin`` (``D`` = the largest non-affine
+    displacement since the build, ``t_since`` = time since the build).  Between builds the
+    separation of a pair is ``r(t) = A r_0 + e`` with ``A`` the affine shear of strain
+    ``g = |gdot| t_since`` (smallest singular value ``sqrt(1 + g^2/4) - g/2 >= 1 - g/2``) and
+    ``|e| <= 2 D (1 + g)`` (the non-affine displacements and the shear of their z part), so for
+    ``|r_0| >= d + skin``: ``|r(t)| - d >= skin - g (d + skin) / 2 - 2 D (1 + g)
+    >= (skin - 2 D - g r_list) + g (r_list - (d + skin) / 2 - 2 D) > 0`` whenever the
+    criterion holds and ``gdot != 0`` (``r_list >= d + skin`` and ``2 D <= skin < d``), and
+    ``>= 0`` at ``gdot = 0``: a far pair cannot reach contact (``r < d``) before the next
+    build.  This is the same margin with which, without vdW (``r_list = d + skin``), a pair
+    outside the list cannot touch.  Its spring is then zero (no history is stored for it), and
+    a pair that was far at the previous build carries no history into the new near list.
+
+    History of near pairs already in the old near list is copied over.  Returns
+    ``(m, mf)``, the numbers of near and far pairs; if one exceeds the capacity of its arrays
+    (``new_j``/``new_hist``, ``new_fj``) nothing beyond capacity is written and the caller must
+    enlarge the arrays and build again.  Returns ``(-1 - i, 0)`` (nothing built) if particle
+    ``i`` has a position that is not finite or lies outside ``[0, L]^3``: a cell index
+    computed from it would point outside the cell arrays.  Raises ``ValueError`` if the arrays
+    do not have the lengths the lists need or ``r_near`` is not in ``(0, r_list]``.
     """
     n = pos.shape[0]
     if ncell < 1 or not (L > 0.0) or not (r_list > 0.0):
         raise ValueError("build_neighbor_list: need ncell >= 1, L > 0 and r_list > 0")
+    if not (r_near > 0.0 and r_near <= r_list):
+        raise ValueError("build_neighbor_list: need 0 < r_near <= r_list")
     nc3 = ncell * ncell * ncell
     if head.shape[0] < nc3 or stamp.shape[0] < nc3 or nxt.shape[0] < n:
         raise ValueError("build_neighbor_list: cell arrays shorter than ncell**3 (head, stamp) or N (nxt)")
-    if new_start.shape[0] < n + 1:
-        raise ValueError("build_neighbor_list: new row-start array shorter than N + 1")
+    if new_start.shape[0] < n + 1 or new_fstart.shape[0] < n + 1:
+        raise ValueError("build_neighbor_list: new row-start arrays shorter than N + 1")
+    if new_hist.shape[0] > 0 and new_hist.shape[1] < 3:
+        raise ValueError("build_neighbor_list: new_hist needs 3 columns")
     _check_csr(old_start, n, min(old_j.shape[0], old_hist.shape[0]))
     cs = L / ncell
     for i in range(n):
         # positions must be finite and in the box (NaN fails every comparison)
         if not (pos[i, 0] >= 0.0 and pos[i, 0] <= L and pos[i, 1] >= 0.0 and pos[i, 1] <= L
                 and pos[i, 2] >= 0.0 and pos[i, 2] <= L):
-            return -1 - i
+            return -1 - i, 0
     for c in range(nc3):
         head[c] = -1
         stamp[c] = -1
@@ -251,12 +287,16 @@ def build_neighbor_list(
         nxt[i] = head[c]
         head[c] = i
     rl2 = r_list * r_list
+    rn2 = r_near * r_near
     cap = min(new_j.shape[0], new_hist.shape[0])
-    # squared distance of each listed pair, the key of the row sort below (computed once)
+    capf = new_fj.shape[0]
+    # squared distance of each near pair, the key of the row sort below (computed once)
     key = np.empty(cap)
     m = 0
+    mf = 0
     for i in range(n):
         new_start[i] = m
+        new_fstart[i] = mf
         xi = pos[i, 0]
         yi = pos[i, 1]
         zi = pos[i, 2]
@@ -291,7 +331,7 @@ def build_neighbor_list(
                             xi - pos[j, 0], yi - pos[j, 1], zi - pos[j, 2], L, offset
                         )
                         r2 = dx * dx + dy * dy + dz * dz
-                        if r2 < rl2:
+                        if r2 < rn2:
                             if m < cap:
                                 new_j[m] = j
                                 key[m] = r2
@@ -308,9 +348,13 @@ def build_neighbor_list(
                                 new_hist[m, 1] = h1
                                 new_hist[m, 2] = h2
                             m += 1
+                        elif r2 < rl2:
+                            if mf < capf:
+                                new_fj[mf] = j
+                            mf += 1
                         j = nxt[j]
-        # order the row by distance: touching pairs first, so that the contact branch of the
-        # force loop is taken in runs (fewer mispredictions)
+        # order the near row by distance: touching pairs first, so that the contact branch of
+        # a pair-by-pair loop is taken in runs (fewer mispredictions)
         if m <= cap:
             r0 = new_start[i]
             for a in range(r0 + 1, m):
@@ -335,15 +379,18 @@ def build_neighbor_list(
                 new_hist[b + 1, 1] = ha1
                 new_hist[b + 1, 2] = ha2
     new_start[n] = m
-    return m
+    new_fstart[n] = mf
+    return m, mf
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, prm, force, torque, acc):
+def _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, prm, force,
+                       torque, acc):
     """Raise ``ValueError`` unless the arrays the force loop indexes have consistent
-    lengths: per-particle arrays of N rows and 3 columns, a valid CSR list into ``nl_j`` and
-    ``hist``, a full parameter vector and a stress accumulator of :data:`N_ACC` entries.
-    (Partner indices ``nl_j`` come from :func:`build_neighbor_list` or a validated checkpoint.)"""
+    lengths: per-particle arrays of N rows and 3 columns, a valid CSR near list into ``nl_j``
+    and ``hist``, a valid CSR far list into ``fl_j``, a full parameter vector and a stress
+    accumulator of :data:`N_ACC` entries.  (Partner indices ``nl_j``, ``fl_j`` come from
+    :func:`build_neighbor_list` or a validated checkpoint.)"""
     n = pos.shape[0]
     if pos.shape[1] < 3 or hist.shape[1] < 3:
         raise ValueError("positions and history need 3 columns")
@@ -355,21 +402,25 @@ def _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, prm, force, torque
     if acc.shape[0] < N_ACC:
         raise ValueError("stress accumulator shorter than N_ACC = 19")
     _check_csr(nl_start, n, min(nl_j.shape[0], hist.shape[0]))
+    _check_csr(fl_start, n, fl_j.shape[0])
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def compute_forces(
-    pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
-    force, torque, acc, do_acc,
+    pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, L, offset, gdot, prm, dt,
+    update_hist, force, torque, acc, do_acc,
 ):
-    """Pair forces and torques, Eqs. (1)-(4); returns the largest overlap delta.
+    """Pair forces and torques, Eqs. (1)-(4), over the near list (``nl_start``, ``nl_j``,
+    springs ``hist``) and the far list (``fl_start``, ``fl_j``: vdW only); returns the largest
+    overlap delta.
 
     ``update_hist``: advance the tangential springs by ``v_t dt`` (a time step) or only read
     them (a measurement).  ``do_acc``: add the contact virial ``sum r_ij F_ij`` to ``acc[0:9]``.
     ``force`` and ``torque`` are overwritten.  Raises ``ValueError`` if the arrays are
     inconsistent (see :func:`_check_pair_arrays`).
     """
-    _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, prm, force, torque, acc)
+    _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, prm, force,
+                       torque, acc)
     for i in range(pos.shape[0]):
         force[i, 0] = 0.0
         force[i, 1] = 0.0
@@ -380,8 +431,10 @@ def compute_forces(
     fb, ib = pair_scratch()
     pi = np.empty(nl_start[pos.shape[0]], np.int64)
     pair_rows(nl_start, pos.shape[0], pi)
-    return _pair_forces(pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt,
-                        update_hist, force, torque, acc, do_acc, fb, ib, pi)
+    fpi = np.empty(fl_start[pos.shape[0]], np.int64)
+    pair_rows(fl_start, pos.shape[0], fpi)
+    return _pair_forces(pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, L, offset, gdot,
+                        prm, dt, update_hist, force, torque, acc, do_acc, fb, ib, pi, fpi)
 
 
 # ---------------------------------------------------------------------------- pair forces
@@ -550,14 +603,17 @@ def pair_rows(nl_start, n, pi):
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _pair_forces(
-    pos, vel, omega, nl_start, nl_j, hist, L, offset, gdot, prm, dt, update_hist,
-    force, torque, acc, do_acc, fb, ib, pi,
+    pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, L, offset, gdot, prm, dt,
+    update_hist, force, torque, acc, do_acc, fb, ib, pi, fpi,
 ):
     """:func:`compute_forces` without zeroing ``force`` and ``torque`` first (they are added
-    to); ``fb``, ``ib``: scratch arrays from :func:`pair_scratch`; ``pi``: the row of every
-    pair (:func:`pair_rows`, valid for this list: the caller keeps it up to date).
+    to); ``fb``, ``ib``: scratch arrays from :func:`pair_scratch`; ``pi``, ``fpi``: the row of
+    every pair of the near and of the far list (:func:`pair_rows`, valid for these lists: the
+    caller keeps them up to date).
 
-    The list is taken in chunks of :data:`BLOCK` pairs in list order.  A branch-free scan of a
+    The far list (vdW only, no contact can occur in it) goes through the lean
+    :func:`_far_forces`; the near list is taken in chunks of :data:`BLOCK` pairs in list
+    order.  A branch-free scan of a
     chunk computes every separation (minimum image, r^2) and collects the touching pairs and
     the other pairs inside the vdW range; the touching pairs' data are gathered into the
     contact block, evaluated by a SIMD loop (:func:`_contact_block`) and scattered back, then
@@ -571,6 +627,8 @@ def _pair_forces(
     m = nl_start[n]
     if pi.shape[0] < m:
         raise ValueError("pair loop: pair-row array shorter than the pair list")
+    if fpi.shape[0] < fl_start[n]:
+        raise ValueError("pair loop: far pair-row array shorter than the far pair list")
     d = prm[P_DIAM]
     d2 = d * d
     coh = int(prm[P_COH])
@@ -733,19 +791,102 @@ def _pair_forces(
         acc[6] += s20
         acc[7] += s21
         acc[8] += s22
+    if vdw and fl_start[n] > 0:
+        _far_forces(pos, fl_j, fpi, fl_start[n], L, offset, ham, d, s_min, s_max, force, acc,
+                    do_acc, fb, ib)
     if min_r2 < d2:
         return d - math.sqrt(min_r2)
     return 0.0
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _far_forces(pos, fl_j, fpi, mf, L, offset, ham, d, s_min, s_max, force, acc, do_acc, fb, ib):
+    """vdW forces Eq. (3) of the ``mf`` pairs of the far list (none of them touches: no
+    contact law, no spring, see :func:`build_neighbor_list`), added to ``force`` (and their
+    virial to ``acc[0:9]`` if ``do_acc``).  The list is taken in chunks of :data:`BLOCK`
+    pairs (``fpi``: the row of every far pair): a branch-free scan (minimum image, r^2)
+    compacts the pairs inside ``d + s_max`` into the vdW block, :func:`_vdw_block` evaluates
+    it (SIMD), the forces are scattered.  (A row-by-row loop with i's force in registers was
+    as fast alone and slower within the time loop; docs/dem.md, Speed.)"""
+    rc2 = (d + s_max) * (d + s_max)
+    s00 = 0.0
+    s01 = 0.0
+    s02 = 0.0
+    s10 = 0.0
+    s11 = 0.0
+    s12 = 0.0
+    s20 = 0.0
+    s21 = 0.0
+    s22 = 0.0
+    for k0 in range(0, mf, BLOCK):
+        nq = min(BLOCK, mf - k0)
+        nv = 0
+        for q in range(nq):
+            k = k0 + q
+            i = fpi[k]
+            j = fl_j[k]
+            dx, dy, dz = min_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                                   pos[i, 2] - pos[j, 2], L, offset)
+            r2 = dx * dx + dy * dy + dz * dz
+            fb[V_OFF + V_DX * BLOCK + nv] = dx
+            fb[V_OFF + V_DY * BLOCK + nv] = dy
+            fb[V_OFF + V_DZ * BLOCK + nv] = dz
+            fb[V_OFF + V_R2 * BLOCK + nv] = r2
+            ib[3 * BLOCK + nv] = i
+            ib[4 * BLOCK + nv] = j
+            nv += int(r2 < rc2)
+        if nv > 0:
+            _vdw_block(fb, nv, ham, d, s_min, s_max)
+            for c in range(nv):
+                i = ib[3 * BLOCK + c]
+                j = ib[4 * BLOCK + c]
+                fx = fb[V_OFF + V_FX * BLOCK + c]
+                fy = fb[V_OFF + V_FY * BLOCK + c]
+                fz = fb[V_OFF + V_FZ * BLOCK + c]
+                force[i, 0] += fx
+                force[i, 1] += fy
+                force[i, 2] += fz
+                force[j, 0] -= fx
+                force[j, 1] -= fy
+                force[j, 2] -= fz
+                if do_acc:
+                    dx = fb[V_OFF + V_DX * BLOCK + c]
+                    dy = fb[V_OFF + V_DY * BLOCK + c]
+                    dz = fb[V_OFF + V_DZ * BLOCK + c]
+                    s00 += dx * fx
+                    s01 += dx * fy
+                    s02 += dx * fz
+                    s10 += dy * fx
+                    s11 += dy * fy
+                    s12 += dy * fz
+                    s20 += dz * fx
+                    s21 += dz * fy
+                    s22 += dz * fz
+    if do_acc:
+        acc[0] += s00
+        acc[1] += s01
+        acc[2] += s02
+        acc[3] += s10
+        acc[4] += s11
+        acc[5] += s12
+        acc[6] += s20
+        acc[7] += s21
+        acc[8] += s22
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def run_steps(
     pos, vel, omega, force, torque, disp,
-    nl_start, nl_j, hist, nb_start, nb_j, nb_hist, head, nxt, stamp,
-    L, ncell, r_list, skin, gdot, prm, dt, n_steps, sf, acc, overlap_limit, vel_limit,
-    acc_every,
+    nl_start, nl_j, hist, fl_start, fl_j, nb_start, nb_j, nb_hist, nbf_start, nbf_j,
+    head, nxt, stamp, L, ncell, r_list, r_near, skin, gdot, prm, dt, n_steps, sf, acc,
+    overlap_limit, vel_limit, acc_every,
 ):
     """Integrate ``n_steps`` velocity-Verlet steps of sheared (LE) dynamics.
+
+    The pairs are held in the near list (``nl_start``, ``nl_j``, ``hist``) and the far list
+    (``fl_start``, ``fl_j``) of :func:`build_neighbor_list` (range ``r_near``, which must be
+    at most ``d + skin`` for the far pairs to be unable to touch: :func:`near_range`); the
+    builds write into ``nb_*`` / ``nbf_*`` and are copied over.
 
     ``sf`` holds the float state ``[time, offset, time_of_last_build, max_speed,
     max_displacement_since_build, step_counter]`` and is updated in place.  The contact virial
@@ -759,7 +900,8 @@ def run_steps(
     status, steps_done, n_rebuilds, needed_capacity, max_delta
         ``status`` is OK, NEED_CAPACITY (enlarge ``nl_j``/``hist`` and the build arrays
         ``nb_j``/``nb_hist`` to ``needed_capacity`` and call again; the state is consistent
-        and no pair was dropped), OVERLAP_BLOWUP, VELOCITY_BLOWUP (a speed above
+        and no pair was dropped), NEED_FAR_CAPACITY (the same for ``fl_j`` and ``nbf_j``),
+        OVERLAP_BLOWUP, VELOCITY_BLOWUP (a speed above
         ``vel_limit`` or not finite: ``sf[3]`` is then ``inf``) or BAD_POSITION (a position
         not finite or outside the box at a list build; ``needed_capacity`` is then the
         particle's index).
@@ -775,11 +917,15 @@ def run_steps(
     if sf.shape[0] < N_SF:
         raise ValueError("run_steps: sf must hold N_SF = 6 entries [time, offset, t_build, "
                          "max speed, max displacement, step counter]")
-    _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, prm, force, torque, acc)
+    _check_pair_arrays(pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, prm, force,
+                       torque, acc)
     if disp.shape[0] != n or disp.shape[1] < 3:
         raise ValueError("run_steps: disp must have shape (N, 3)")
-    if nb_start.shape[0] < n + 1 or nb_hist.shape[1] < 3:
-        raise ValueError("run_steps: build arrays nb_start (N + 1) / nb_hist (cap, 3) too small")
+    if nb_start.shape[0] < n + 1 or nb_hist.shape[1] < 3 or nbf_start.shape[0] < n + 1:
+        raise ValueError("run_steps: build arrays nb_start, nbf_start (N + 1) / nb_hist (cap, 3) "
+                         "too small")
+    if not (r_near > 0.0 and r_near <= r_list and r_near <= prm[P_DIAM] + skin):
+        raise ValueError("run_steps: need 0 < r_near <= min(r_list, d + skin) (near_range)")
     nc3 = ncell * ncell * ncell
     if ncell < 1 or head.shape[0] < nc3 or stamp.shape[0] < nc3 or nxt.shape[0] < n:
         raise ValueError("run_steps: cell arrays shorter than ncell**3 (head, stamp) or N (nxt)")
@@ -787,6 +933,7 @@ def run_steps(
         raise ValueError("run_steps: acc_every must be >= 1")
     # pairs the list can hold: the build writes into nb_*, the copy into nl_j / hist
     cap = min(min(nl_j.shape[0], hist.shape[0]), min(nb_j.shape[0], nb_hist.shape[0]))
+    capf = min(fl_j.shape[0], nbf_j.shape[0])
     mass = prm[P_MASS]
     inv_m = 1.0 / mass
     inv_i = 1.0 / prm[P_INERTIA]
@@ -800,33 +947,45 @@ def run_steps(
     max_delta = 0.0
     vmax = sf[3]
     fb, ib = pair_scratch()
-    pi = np.empty(min(nl_j.shape[0], hist.shape[0]), np.int64)  # row of every pair
+    pi = np.empty(min(nl_j.shape[0], hist.shape[0]), np.int64)  # row of every near pair
     pair_rows(nl_start, n, pi)
+    fpi = np.empty(fl_j.shape[0], np.int64)  # row of every far pair
+    pair_rows(fl_start, n, fpi)
     for step in range(n_steps):
-        # ---- list validity over the coming step (sf[4]: max |disp| after the last drift)
+        # ---- list validity over the coming step (sf[4]: max |disp| after the last drift).
+        # Rebuilt before any step after which 2 D + |gdot| r_list t_since could exceed the
+        # skin: no pair outside the lists comes within r_list - skin = r_cut, and no far
+        # pair (farther than r_near = d + skin at the build) reaches contact before the next
+        # build (the proof is in build_neighbor_list).
         tsb = sf[0] - sf[2] + dt
         worst = 2.0 * (sf[4] + 1.5 * vmax * dt) + abs(gdot) * r_list * tsb
         if worst > skin:
-            m = build_neighbor_list(
-                pos, L, sf[1], r_list, ncell, head, nxt, stamp,
-                nl_start, nl_j, hist, nb_start, nb_j, nb_hist,
+            m, mf = build_neighbor_list(
+                pos, L, sf[1], r_list, r_near, ncell, head, nxt, stamp,
+                nl_start, nl_j, hist, nb_start, nb_j, nb_hist, nbf_start, nbf_j,
             )
             if m < 0:
                 return BAD_POSITION, step, rebuilds, -1 - m, max_delta
             if m > cap:
                 return NEED_CAPACITY, step, rebuilds, m, max_delta
+            if mf > capf:
+                return NEED_FAR_CAPACITY, step, rebuilds, mf, max_delta
             for i in range(n + 1):
                 nl_start[i] = nb_start[i]
+                fl_start[i] = nbf_start[i]
             for k in range(m):
                 nl_j[k] = nb_j[k]
                 hist[k, 0] = nb_hist[k, 0]
                 hist[k, 1] = nb_hist[k, 1]
                 hist[k, 2] = nb_hist[k, 2]
+            for k in range(mf):
+                fl_j[k] = nbf_j[k]
             for i in range(n):
                 disp[i, 0] = 0.0
                 disp[i, 1] = 0.0
                 disp[i, 2] = 0.0
             pair_rows(nl_start, n, pi)
+            pair_rows(fl_start, n, fpi)
             sf[2] = sf[0]
             sf[4] = 0.0
             rebuilds += 1
@@ -902,8 +1061,8 @@ def run_steps(
         do_acc = int(sf[5]) % acc_every == 0
         sf[5] += 1.0
         md = _pair_forces(
-            pos, vel, omega, nl_start, nl_j, hist, L, off, gdot, prm, dt, True,
-            force, torque, acc, do_acc, fb, ib, pi,
+            pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, L, off, gdot, prm, dt, True,
+            force, torque, acc, do_acc, fb, ib, pi, fpi,
         )
         if md > max_delta:
             max_delta = md
@@ -960,7 +1119,8 @@ def contact_statistics(pos, nl_start, nl_j, L, offset, diam, counts):
     ``(n_contacts, n_extension, n_compression, sum_overlap)``.
 
     Extension quadrants: ``n_x n_z > 0``; compression: ``n_x n_z < 0`` (shear u_x = gdot z);
-    pairs with ``n_x n_z = 0`` count half to each.
+    pairs with ``n_x n_z = 0`` count half to each.  ``nl_start``, ``nl_j``: the near list
+    (the far list holds no touching pair between valid builds, :func:`build_neighbor_list`).
     """
     n = pos.shape[0]
     if counts.shape[0] < n:
@@ -1041,7 +1201,8 @@ def elastic_energy(pos, nl_start, nl_j, hist, L, offset, prm):
     """Stored elastic energy of the normal springs plus tangential springs.
 
     Hookean: ``k_n delta^2 / 2``; Hertz: ``k_n sqrt(d/4) delta^(5/2) / (5/2)``;
-    tangential ``f k_t |u_t|^2 / 2``.  vdW / Rognon potentials are not included.
+    tangential ``f k_t |u_t|^2 / 2``.  vdW / Rognon potentials are not included.  The near
+    list suffices: no pair of the far list touches (:func:`build_neighbor_list`).
     """
     n = pos.shape[0]
     d = prm[P_DIAM]

@@ -51,15 +51,21 @@ OVERLAP_LIMIT = 0.25
 SPEED_LIMIT_MIN = 2.0
 #: Largest volume fraction of the random sequential addition before compression.
 PHI_RSA = 0.30
-#: Checkpoint layout written.  Format 2: ``sf`` holds the 6 entries of
-#: :data:`cohesive_rheology.dem._kernels.N_SF`.  Format 1 files were written both with the
-#: 5-entry ``sf`` (before the step counter that phases the stress sub-sampling was added) and
-#: with the 6-entry one; they are read, and a 5-entry ``sf`` gets its step counter (the number
-#: of shear steps done) appended.  Every array of a checkpoint is checked against the scene
-#: before the kernels see it: a mismatched array would be indexed out of bounds by the
-#: kernels, which are compiled without bounds checks (heap corruption, ``double free``).
-CHECKPOINT_FORMAT = 2
-READABLE_CHECKPOINT_FORMATS = (1, 2)
+#: Checkpoint layout written.  Format 3: the pairs in two lists, near (``nl_start``,
+#: ``nl_j``, ``hist``) and far (``fl_start``, ``fl_j``, ``far_capacity``; see
+#: :func:`cohesive_rheology.dem._kernels.build_neighbor_list`).  Format 2: ``sf`` holds the 6
+#: entries of :data:`cohesive_rheology.dem._kernels.N_SF`, one pair list.  Format 1 files were
+#: written both with the 5-entry ``sf`` (before the step counter that phases the stress
+#: sub-sampling was added) and with the 6-entry one.  Formats 1 and 2 are read: a 5-entry
+#: ``sf`` gets its step counter (the number of shear steps done) appended, and their single
+#: pair list is rebuilt into near and far lists at load (springs carried over, as at any list
+#: build), so the resumed run continues with a list build at that point; the physics is the
+#: same, the trajectory is not bit-identical to the one the older code would have continued.
+#: Every array of a checkpoint is checked against the scene before the kernels see it: a
+#: mismatched array would be indexed out of bounds by the kernels, which are compiled without
+#: bounds checks (heap corruption, ``double free``).
+CHECKPOINT_FORMAT = 3
+READABLE_CHECKPOINT_FORMATS = (1, 2, 3)
 
 
 class DEMBlowUpError(RuntimeError):
@@ -103,11 +109,18 @@ class DEMState:
     disp : ndarray
         Non-affine displacement since the last neighbour-list build.
     nl_start : ndarray, shape (N + 1,)
-        CSR row starts of the half Verlet list.
+        CSR row starts of the near half Verlet list (pairs closer than :attr:`r_near` at the
+        last build).
     nl_j : ndarray, shape (capacity,)
         Partner indices.
     hist : ndarray, shape (capacity, 3)
-        Tangential spring (contact history) of each listed pair.
+        Tangential spring (contact history) of each near pair.
+    fl_start : ndarray, shape (N + 1,)
+        CSR row starts of the far list (pairs between :attr:`r_near` and ``r_list`` at the last
+        build: they cannot touch before the next build and feel only the vdW force; empty
+        without vdW).
+    fl_j : ndarray, shape (far capacity,)
+        Partner indices of the far pairs.
     sf : ndarray, shape (6,)
         ``[time, LE offset, time of last build, max speed, max displacement since build,
         step counter]`` (:data:`cohesive_rheology.dem._kernels.N_SF` entries).
@@ -129,6 +142,8 @@ class DEMState:
     nl_start: np.ndarray
     nl_j: np.ndarray
     hist: np.ndarray
+    fl_start: np.ndarray
+    fl_j: np.ndarray
     sf: np.ndarray
     L: float
     gdot: float
@@ -158,12 +173,29 @@ class DEMState:
         return self.gdot * self.sf[0]
 
     @property
-    def n_pairs(self) -> int:
+    def n_near(self) -> int:
+        """Pairs in the near list."""
         return int(self.nl_start[-1])
+
+    @property
+    def n_far(self) -> int:
+        """Pairs in the far list."""
+        return int(self.fl_start[-1])
+
+    @property
+    def n_pairs(self) -> int:
+        """Listed pairs, near and far."""
+        return self.n_near + self.n_far
+
+    @property
+    def r_near(self) -> float:
+        """Range of the near list, ``min(d + skin, r_list)`` (:func:`._kernels.near_range`)."""
+        return K.near_range(self.diam, self.skin, self.r_list)
 
     # --------------------------------------------------------------- list management
     def _ensure_scratch(self) -> None:
         cap = self.nl_j.shape[0]
+        capf = self.fl_j.shape[0]
         s = self.scratch
         nc3 = self.ncell**3
         if (s.get("nb_j") is None or s["nb_j"].shape[0] != cap or s["nb_hist"].shape[0] != cap
@@ -171,16 +203,29 @@ class DEMState:
             s["nb_start"] = np.zeros(self.n + 1, np.int64)
             s["nb_j"] = np.zeros(cap, np.int64)
             s["nb_hist"] = np.zeros((cap, 3))
+        if (s.get("nbf_j") is None or s["nbf_j"].shape[0] != capf
+                or s["nbf_start"].shape[0] != self.n + 1):
+            s["nbf_start"] = np.zeros(self.n + 1, np.int64)
+            s["nbf_j"] = np.zeros(capf, np.int64)
         if s.get("head") is None or s["head"].shape[0] != nc3:
             s["head"] = np.zeros(nc3, np.int64)
             s["stamp"] = np.zeros(nc3, np.int64)
         if s.get("nxt") is None or s["nxt"].shape[0] != self.n:
             s["nxt"] = np.zeros(self.n, np.int64)
 
-    def grow(self, needed: int) -> None:
-        """Enlarge the pair arrays to hold at least ``needed`` pairs (history kept)."""
+    def grow(self, needed: int, far: bool = False) -> None:
+        """Enlarge the near pair arrays (or with ``far`` the far ones) to hold at least
+        ``needed`` pairs (pairs and history kept)."""
+        if far:
+            capf = max(int(needed * 1.3) + 64, self.fl_j.shape[0] * 2)
+            mf = self.n_far
+            fj = np.zeros(capf, np.int64)
+            fj[:mf] = self.fl_j[:mf]
+            self.fl_j = fj
+            self._ensure_scratch()
+            return
         cap = max(int(needed * 1.3) + 64, self.nl_j.shape[0] * 2)
-        m = self.n_pairs
+        m = self.n_near
         nj = np.zeros(cap, np.int64)
         nh = np.zeros((cap, 3))
         nj[:m] = self.nl_j[:m]
@@ -189,14 +234,14 @@ class DEMState:
         self._ensure_scratch()
 
     def rebuild(self) -> None:
-        """Build the Verlet list now (history carried over)."""
+        """Build the near and far Verlet lists now (history carried over)."""
         self._ensure_scratch()
         s = self.scratch
         while True:
-            m = K.build_neighbor_list(
-                self.pos, self.L, self.sf[1], self.r_list, self.ncell, s["head"], s["nxt"],
-                s["stamp"], self.nl_start, self.nl_j, self.hist, s["nb_start"], s["nb_j"],
-                s["nb_hist"],
+            m, mf = K.build_neighbor_list(
+                self.pos, self.L, self.sf[1], self.r_list, self.r_near, self.ncell, s["head"],
+                s["nxt"], s["stamp"], self.nl_start, self.nl_j, self.hist, s["nb_start"],
+                s["nb_j"], s["nb_hist"], s["nbf_start"], s["nbf_j"],
             )
             if m < 0:
                 i = -1 - m
@@ -205,34 +250,49 @@ class DEMState:
                     f"[0, {self.L:.6g}]^3, at a neighbour-list build (time {self.sf[0]:.4g}): "
                     "the integration broke down; reduce dt_fraction or the shear rate"
                 )
-            if m <= min(self.nl_j.shape[0], self.hist.shape[0]):
+            if m > min(self.nl_j.shape[0], self.hist.shape[0]):
+                self.grow(m)
+            elif mf > self.fl_j.shape[0]:
+                self.grow(mf, far=True)
+            else:
                 break
-            self.grow(m)
+            s = self.scratch
         self.nl_start[:] = s["nb_start"]
         self.nl_j[:m] = s["nb_j"][:m]
         self.hist[:m] = s["nb_hist"][:m]
+        self.fl_start[:] = s["nbf_start"]
+        self.fl_j[:mf] = s["nbf_j"][:mf]
         self.disp[:] = 0.0
         self.sf[2] = self.sf[0]
         self.sf[4] = 0.0
 
     # --------------------------------------------------------------- checkpoint
     def arrays(self) -> dict[str, Any]:
-        m = self.n_pairs
+        m = self.n_near
+        mf = self.n_far
         return {
             "pos": self.pos, "vel": self.vel, "omega": self.omega, "force": self.force,
             "torque": self.torque, "disp": self.disp, "nl_start": self.nl_start,
-            "nl_j": self.nl_j[:m], "hist": self.hist[:m], "sf": self.sf,
+            "nl_j": self.nl_j[:m], "hist": self.hist[:m], "fl_start": self.fl_start,
+            "fl_j": self.fl_j[:mf], "sf": self.sf,
             "scalars": np.array([self.L, self.gdot, self.r_list, self.skin, self.ncell,
                                  self.steps, self.rebuilds, self.strain0], dtype=float),
             "capacity": np.array([self.nl_j.shape[0]]),
+            "far_capacity": np.array([self.fl_j.shape[0]]),
         }
 
     @classmethod
-    def from_arrays(cls, scene: Scene, a: Any, source: str = "checkpoint") -> "DEMState":
+    def from_arrays(cls, scene: Scene, a: Any, source: str = "checkpoint", *,
+                    far_list_required: bool = False) -> "DEMState":
         """State from the arrays of :meth:`arrays` (a checkpoint), every one checked first.
 
         A 5-entry ``sf`` (format-1 checkpoints written before the stress sub-sampling step
         counter existed) gets the counter appended (set to the number of shear steps done).
+        Without a far list (``fl_start``, ``fl_j``: checkpoints of formats 1 and 2, which held
+        all pairs in one list) the lists are rebuilt from the positions (springs carried
+        over, as at any list build) where the scene has far pairs (vdW); without vdW the one
+        list is the near list as it is (resumes stay bit-identical).  With
+        ``far_list_required`` (format 3) a missing far list is an error.
 
         Raises
         ------
@@ -285,34 +345,74 @@ class DEMState:
         hist = np.zeros((cap, 3))
         nl_j[:m] = nl_j_m
         hist[:m] = hist_m
+        has_far = "fl_start" in a
+        if has_far or far_list_required:
+            fl_start = arr("fl_start", np.int64)
+            fl_j_m = arr("fl_j", np.int64)
+            mf = fl_j_m.shape[0]
+            if fl_j_m.ndim != 1:
+                raise bad(f"'fl_j' must be one-dimensional, got shape {fl_j_m.shape}")
+            if (fl_start.shape != (n + 1,) or fl_start[0] != 0 or np.any(np.diff(fl_start) < 0)
+                    or fl_start[-1] != mf):
+                raise bad(f"'fl_start' must be {n + 1} non-decreasing row starts from 0 to "
+                          f"len(fl_j) = {mf}")
+            if mf and (fl_j_m.min() < 0 or fl_j_m.max() >= n):
+                raise bad(f"far pair partners 'fl_j' must lie in [0, {n})")
+            capf = max(int(arr("far_capacity", np.int64).reshape(-1)[0]), mf, 1)
+        else:  # formats 1 and 2: one list, rebuilt below
+            fl_start = np.zeros(n + 1, np.int64)
+            fl_j_m = np.zeros(0, np.int64)
+            mf = 0
+            capf = _far_capacity(n, L, K.near_range(scene.diameter, skin, r_list), r_list)
+        fl_j = np.zeros(capf, np.int64)
+        fl_j[:mf] = fl_j_m
         sf = arr("sf").reshape(-1)
         steps = int(sc[5])
         if sf.shape[0] == K.N_SF - 1:  # format-1 layout before the step counter
             sf = np.append(sf, float(steps))
         if sf.shape != (K.N_SF,) or not np.all(np.isfinite(sf)):
             raise bad(f"'sf' must hold {K.N_SF} finite numbers, got shape {sf.shape}")
-        return cls(
-            scene=scene, nl_start=nl_start, nl_j=nl_j, hist=hist, sf=sf, L=L, gdot=gdot,
-            r_list=r_list, skin=skin, ncell=ncell, steps=steps, rebuilds=int(sc[6]),
-            strain0=float(sc[7]), **per_particle,
+        st = cls(
+            scene=scene, nl_start=nl_start, nl_j=nl_j, hist=hist, fl_start=fl_start, fl_j=fl_j,
+            sf=sf, L=L, gdot=gdot, r_list=r_list, skin=skin, ncell=ncell, steps=steps,
+            rebuilds=int(sc[6]), strain0=float(sc[7]), **per_particle,
         )
+        if not has_far and st.r_near < st.r_list:
+            # the single list of formats 1-2 split into near and far pairs (without vdW,
+            # r_near = r_list: that list is the near list as it is, the far list is empty)
+            st.rebuild()
+        return st
+
+
+def _pairs_within(n: int, L: float, r: float) -> float:
+    """Capacity estimate: pairs per particle within ``r`` (half list) at the density of a
+    dense packing (at least phi = 0.66), with 30 % margin."""
+    dens = max(n / L**3, 0.66 / (math.pi / 6.0))
+    return 1.3 * 0.5 * dens * 4.0 / 3.0 * math.pi * r**3
+
+
+def _far_capacity(n: int, L: float, r_near: float, r_list: float) -> int:
+    """Initial capacity of the far list (pairs between ``r_near`` and ``r_list``)."""
+    if r_near >= r_list:
+        return 64
+    return int(n * (_pairs_within(n, L, r_list) - _pairs_within(n, L, r_near) + 4)) + 64
 
 
 def _new_state(scene: Scene, pos: np.ndarray, L: float, gdot: float, skin: float,
                r_cut: float) -> DEMState:
     n = pos.shape[0]
     r_list = r_cut + skin
+    r_near = K.near_range(scene.diameter, skin, r_list)
     ncell = max(1, int(L / r_list))
-    # capacity from the density of a dense packing (phi = 0.74 bound with 30 % margin)
-    dens = max(n / L**3, 0.66 / (math.pi / 6.0))
-    per = 0.5 * dens * 4.0 / 3.0 * math.pi * r_list**3
-    cap = int(n * (1.3 * per + 4)) + 64
+    cap = int(n * (_pairs_within(n, L, r_near) + 4)) + 64
+    capf = _far_capacity(n, L, r_near, r_list)
     st = DEMState(
         scene=scene, pos=pos, vel=np.zeros((n, 3)), omega=np.zeros((n, 3)),
         force=np.zeros((n, 3)), torque=np.zeros((n, 3)), disp=np.zeros((n, 3)),
         nl_start=np.zeros(n + 1, np.int64), nl_j=np.zeros(cap, np.int64),
-        hist=np.zeros((cap, 3)), sf=np.zeros(6), L=L, gdot=gdot, r_list=r_list, skin=skin,
-        ncell=ncell,
+        hist=np.zeros((cap, 3)), fl_start=np.zeros(n + 1, np.int64),
+        fl_j=np.zeros(capf, np.int64), sf=np.zeros(6), L=L, gdot=gdot, r_list=r_list,
+        skin=skin, ncell=ncell,
     )
     st.rebuild()
     return st
@@ -343,8 +443,9 @@ def make_state(
     if omega is not None:
         st.omega[:] = omega
     acc = np.zeros(K.N_ACC)
-    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
-                     st.gdot, kernel_params(scene), scene.dt, False, st.force, st.torque, acc, False)
+    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.fl_start,
+                     st.fl_j, st.L, st.sf[1], st.gdot, kernel_params(scene), scene.dt, False,
+                     st.force, st.torque, acc, False)
     return st
 
 
@@ -361,18 +462,19 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
     while done < n_steps:
         status, k, nreb, needed, md = K.run_steps(
             state.pos, state.vel, state.omega, state.force, state.torque, state.disp,
-            state.nl_start, state.nl_j, state.hist, s["nb_start"], s["nb_j"], s["nb_hist"],
-            s["head"], s["nxt"], s["stamp"], state.L, state.ncell, state.r_list, state.skin,
-            state.gdot, prm, dt, n_steps - done, state.sf, acc, OVERLAP_LIMIT, vel_limit,
-            acc_every,
+            state.nl_start, state.nl_j, state.hist, state.fl_start, state.fl_j,
+            s["nb_start"], s["nb_j"], s["nb_hist"], s["nbf_start"], s["nbf_j"],
+            s["head"], s["nxt"], s["stamp"], state.L, state.ncell, state.r_list, state.r_near,
+            state.skin, state.gdot, prm, dt, n_steps - done, state.sf, acc, OVERLAP_LIMIT,
+            vel_limit, acc_every,
         )
         done += k
         state.rebuilds += nreb
         max_delta = max(max_delta, md)
         if status == K.OK:
             break
-        if status == K.NEED_CAPACITY:
-            state.grow(needed)
+        if status == K.NEED_CAPACITY or status == K.NEED_FAR_CAPACITY:
+            state.grow(needed, far=status == K.NEED_FAR_CAPACITY)
             s = state.scratch
             continue
         sc = state.scene
@@ -447,8 +549,9 @@ def prepare(scene: Scene, *, skin: float = DEFAULT_SKIN, quiet: bool = True) -> 
             st.ncell = max(1, int(L / st.r_list))
             K.wrap_positions(st.pos, st.L, 0.0)
             st.rebuild()
-            K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, 0.0,
-                             0.0, prm, dt, False, st.force, st.torque, acc, False)
+            K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist,
+                             st.fl_start, st.fl_j, st.L, 0.0, 0.0, prm, dt, False, st.force,
+                             st.torque, acc, False)
             tol = 0.01 if phi < 0.62 else 0.5
             for _ in range(10):
                 md = advance(st, prm, dt, 40, acc)
@@ -472,10 +575,13 @@ def prepare(scene: Scene, *, skin: float = DEFAULT_SKIN, quiet: bool = True) -> 
     st.pos[:] = st.pos[spatial_order(st.pos, st.L, st.ncell)]
     st.scratch = {}
     st.nl_start[:] = 0  # the old list refers to the old numbering (no history to carry)
+    st.fl_start[:] = 0
+    st.fl_j = np.zeros(_far_capacity(st.n, st.L, st.r_near, st.r_list), np.int64)
     st.rebuild()
     prm_run = kernel_params(scene)
-    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.L, st.sf[1],
-                     st.gdot, prm_run, scene.dt, False, st.force, st.torque, acc, False)
+    K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.fl_start,
+                     st.fl_j, st.L, st.sf[1], st.gdot, prm_run, scene.dt, False, st.force,
+                     st.torque, acc, False)
     return st
 
 
@@ -506,7 +612,8 @@ def _load_checkpoint(path: Path, scene: Scene) -> tuple[DEMState, list[dict[str,
             raise ValueError(
                 f"checkpoint {path} belongs to another scene ({meta['scene']}); delete it or pass resume=False"
             )
-        state = DEMState.from_arrays(scene, z, source=f"checkpoint {path}")
+        state = DEMState.from_arrays(scene, z, source=f"checkpoint {path}",
+                                     far_list_required=meta["format"] >= 3)
         keys = [k for k in z.files if k.startswith("sample_")]
         rows: list[dict[str, Any]] = []
         if keys:
