@@ -57,10 +57,11 @@ PHI_RSA = 0.30
 #: entries of :data:`cohesive_rheology.dem._kernels.N_SF`, one pair list.  Format 1 files were
 #: written both with the 5-entry ``sf`` (before the step counter that phases the stress
 #: sub-sampling was added) and with the 6-entry one.  Formats 1 and 2 are read: a 5-entry
-#: ``sf`` gets its step counter (the number of shear steps done) appended, and their single
-#: pair list is rebuilt into near and far lists at load (springs carried over, as at any list
-#: build), so the resumed run continues with a list build at that point; the physics is the
-#: same, the trajectory is not bit-identical to the one the older code would have continued.
+#: ``sf`` gets its step counter (the number of shear steps done) appended; without vdW their
+#: single pair list is the near list as it is (the far list is empty: such resumes stay
+#: bit-identical), with vdW it is rebuilt into near and far lists at load (springs carried
+#: over, as at any list build), so the resumed run continues with a list build at that point:
+#: the same physics, a trajectory that differs from an uninterrupted one in round-off.
 #: Every array of a checkpoint is checked against the scene before the kernels see it: a
 #: mismatched array would be indexed out of bounds by the kernels, which are compiled without
 #: bounds checks (heap corruption, ``double free``).

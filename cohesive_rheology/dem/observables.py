@@ -66,6 +66,7 @@ def contact_numbers(state: "DEMState") -> dict[str, float]:
     """
     n = state.pos.shape[0]
     counts = np.zeros(n, dtype=np.int64)
+    # the near list holds every touching pair (no far pair touches between valid list builds)
     nc, n_ext, n_com, sum_ov = K.contact_statistics(
         state.pos, state.nl_start, state.nl_j, state.L, state.sf[1], state.diam, counts
     )
