@@ -56,8 +56,13 @@ def base_kernels(rev: str):
     path = WORK / f"kernels_{rev}.py"
     if not path.exists() or path.read_text() != src:
         path.write_text(src)
+    # registered in sys.modules (and its folder on sys.path) before it runs, so that numba's
+    # on-disk cache, which pickles the module name, can import it again in a later process
+    if str(WORK) not in sys.path:
+        sys.path.insert(0, str(WORK))
     spec = importlib.util.spec_from_file_location(f"kernels_{rev}", path)
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)
     return mod
 
