@@ -592,6 +592,54 @@ def _vdw_block(fb, nv, ham, d, s_min, s_max):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _add_virial(acc, s00, s01, s02, s10, s11, s12, s20, s21, s22):
+    """Add the nine virial sums of a pair loop to ``acc[0:9]`` (row-major r_a F_b)."""
+    acc[0] += s00
+    acc[1] += s01
+    acc[2] += s02
+    acc[3] += s10
+    acc[4] += s11
+    acc[5] += s12
+    acc[6] += s20
+    acc[7] += s21
+    acc[8] += s22
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _vdw_scatter(fb, ib, nv, force, do_acc, s00, s01, s02, s10, s11, s12, s20, s21, s22):
+    """Scatter the forces of the ``nv`` pairs of the evaluated vdW block (:func:`_vdw_block`)
+    to ``force`` (+ on i, - on j) and, if ``do_acc``, add their virial r_ij F_ij to the nine
+    running sums ``s00 ... s22``, which are returned (kept in registers by the callers, the
+    near and the far pair loop)."""
+    for c in range(nv):
+        i = ib[3 * BLOCK + c]
+        j = ib[4 * BLOCK + c]
+        fx = fb[V_OFF + V_FX * BLOCK + c]
+        fy = fb[V_OFF + V_FY * BLOCK + c]
+        fz = fb[V_OFF + V_FZ * BLOCK + c]
+        force[i, 0] += fx
+        force[i, 1] += fy
+        force[i, 2] += fz
+        force[j, 0] -= fx
+        force[j, 1] -= fy
+        force[j, 2] -= fz
+        if do_acc:
+            dx = fb[V_OFF + V_DX * BLOCK + c]
+            dy = fb[V_OFF + V_DY * BLOCK + c]
+            dz = fb[V_OFF + V_DZ * BLOCK + c]
+            s00 += dx * fx
+            s01 += dx * fy
+            s02 += dx * fz
+            s10 += dy * fx
+            s11 += dy * fy
+            s12 += dy * fz
+            s20 += dz * fx
+            s21 += dz * fy
+            s22 += dz * fz
+    return s00, s01, s02, s10, s11, s12, s20, s21, s22
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract"})
 def pair_rows(nl_start, n, pi):
     """Row (particle ``i``) of every listed pair: ``pi[k] = i`` for ``nl_start[i] <= k <
     nl_start[i + 1]`` (the flat pair loop of :func:`_pair_forces` reads it)."""
@@ -756,41 +804,10 @@ def _pair_forces(
         # ---- other pairs inside the vdW range: gather, Eq. (3) (SIMD), scatter
         if nv > 0:
             _vdw_block(fb, nv, ham, d, s_min, s_max)
-            for c in range(nv):
-                i = ib[3 * BLOCK + c]
-                j = ib[4 * BLOCK + c]
-                fx = fb[V_OFF + V_FX * BLOCK + c]
-                fy = fb[V_OFF + V_FY * BLOCK + c]
-                fz = fb[V_OFF + V_FZ * BLOCK + c]
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[i, 2] += fz
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                force[j, 2] -= fz
-                if do_acc:
-                    dx = fb[V_OFF + V_DX * BLOCK + c]
-                    dy = fb[V_OFF + V_DY * BLOCK + c]
-                    dz = fb[V_OFF + V_DZ * BLOCK + c]
-                    s00 += dx * fx
-                    s01 += dx * fy
-                    s02 += dx * fz
-                    s10 += dy * fx
-                    s11 += dy * fy
-                    s12 += dy * fz
-                    s20 += dz * fx
-                    s21 += dz * fy
-                    s22 += dz * fz
+            s00, s01, s02, s10, s11, s12, s20, s21, s22 = _vdw_scatter(
+                fb, ib, nv, force, do_acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
     if do_acc:
-        acc[0] += s00
-        acc[1] += s01
-        acc[2] += s02
-        acc[3] += s10
-        acc[4] += s11
-        acc[5] += s12
-        acc[6] += s20
-        acc[7] += s21
-        acc[8] += s22
+        _add_virial(acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
     if vdw and fl_start[n] > 0:
         _far_forces(pos, fl_j, fpi, fl_start[n], L, offset, ham, d, s_min, s_max, force, acc,
                     do_acc, fb, ib)
@@ -837,41 +854,10 @@ def _far_forces(pos, fl_j, fpi, mf, L, offset, ham, d, s_min, s_max, force, acc,
             nv += int(r2 < rc2)
         if nv > 0:
             _vdw_block(fb, nv, ham, d, s_min, s_max)
-            for c in range(nv):
-                i = ib[3 * BLOCK + c]
-                j = ib[4 * BLOCK + c]
-                fx = fb[V_OFF + V_FX * BLOCK + c]
-                fy = fb[V_OFF + V_FY * BLOCK + c]
-                fz = fb[V_OFF + V_FZ * BLOCK + c]
-                force[i, 0] += fx
-                force[i, 1] += fy
-                force[i, 2] += fz
-                force[j, 0] -= fx
-                force[j, 1] -= fy
-                force[j, 2] -= fz
-                if do_acc:
-                    dx = fb[V_OFF + V_DX * BLOCK + c]
-                    dy = fb[V_OFF + V_DY * BLOCK + c]
-                    dz = fb[V_OFF + V_DZ * BLOCK + c]
-                    s00 += dx * fx
-                    s01 += dx * fy
-                    s02 += dx * fz
-                    s10 += dy * fx
-                    s11 += dy * fy
-                    s12 += dy * fz
-                    s20 += dz * fx
-                    s21 += dz * fy
-                    s22 += dz * fz
+            s00, s01, s02, s10, s11, s12, s20, s21, s22 = _vdw_scatter(
+                fb, ib, nv, force, do_acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
     if do_acc:
-        acc[0] += s00
-        acc[1] += s01
-        acc[2] += s02
-        acc[3] += s10
-        acc[4] += s11
-        acc[5] += s12
-        acc[6] += s20
-        acc[7] += s21
-        acc[8] += s22
+        _add_virial(acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
