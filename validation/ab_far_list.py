@@ -210,7 +210,8 @@ def ab_scene(KM, label: str, sc: Scene, rounds: int, nstep: int, warm: int) -> d
     if st.n_far:
         parts.update({
             "far_blocked": rep(lambda: KB._far_forces(st.pos, st.fl_j, pif, st.n_far, st.L, st.sf[1],
-                                                      ham, d, smin, smax, F, A, False, fb, ib), 200),
+                                                      ham, d, smin, smax, F, False, fb, ib,
+                                                      *([0.0] * 9)), 200),
             "far_rows": rep(lambda: far_rows(st.pos, st.fl_start, st.fl_j, st.L, st.sf[1], ham, d,
                                              smin, smax, F, False), 200),
             "far_rows_branch_free": rep(lambda: far_rows(st.pos, st.fl_start, st.fl_j, st.L,

@@ -806,35 +806,29 @@ def _pair_forces(
             _vdw_block(fb, nv, ham, d, s_min, s_max)
             s00, s01, s02, s10, s11, s12, s20, s21, s22 = _vdw_scatter(
                 fb, ib, nv, force, do_acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
+    if vdw and fl_start[n] > 0:
+        s00, s01, s02, s10, s11, s12, s20, s21, s22 = _far_forces(
+            pos, fl_j, fpi, fl_start[n], L, offset, ham, d, s_min, s_max, force, do_acc, fb, ib,
+            s00, s01, s02, s10, s11, s12, s20, s21, s22)
     if do_acc:
         _add_virial(acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
-    if vdw and fl_start[n] > 0:
-        _far_forces(pos, fl_j, fpi, fl_start[n], L, offset, ham, d, s_min, s_max, force, acc,
-                    do_acc, fb, ib)
     if min_r2 < d2:
         return d - math.sqrt(min_r2)
     return 0.0
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _far_forces(pos, fl_j, fpi, mf, L, offset, ham, d, s_min, s_max, force, acc, do_acc, fb, ib):
+def _far_forces(pos, fl_j, fpi, mf, L, offset, ham, d, s_min, s_max, force, do_acc, fb, ib,
+                s00, s01, s02, s10, s11, s12, s20, s21, s22):
     """vdW forces Eq. (3) of the ``mf`` pairs of the far list (none of them touches: no
-    contact law, no spring, see :func:`build_neighbor_list`), added to ``force`` (and their
-    virial to ``acc[0:9]`` if ``do_acc``).  The list is taken in chunks of :data:`BLOCK`
+    contact law, no spring, see :func:`build_neighbor_list`), added to ``force``; if
+    ``do_acc`` their virial is added to the running sums ``s00 ... s22`` of the near loop,
+    which are returned (:func:`_vdw_scatter`).  The list is taken in chunks of :data:`BLOCK`
     pairs (``fpi``: the row of every far pair): a branch-free scan (minimum image, r^2)
     compacts the pairs inside ``d + s_max`` into the vdW block, :func:`_vdw_block` evaluates
     it (SIMD), the forces are scattered.  (A row-by-row loop with i's force in registers was
     as fast alone and slower within the time loop; docs/dem.md, Speed.)"""
     rc2 = (d + s_max) * (d + s_max)
-    s00 = 0.0
-    s01 = 0.0
-    s02 = 0.0
-    s10 = 0.0
-    s11 = 0.0
-    s12 = 0.0
-    s20 = 0.0
-    s21 = 0.0
-    s22 = 0.0
     for k0 in range(0, mf, BLOCK):
         nq = min(BLOCK, mf - k0)
         nv = 0
@@ -856,8 +850,7 @@ def _far_forces(pos, fl_j, fpi, mf, L, offset, ham, d, s_min, s_max, force, acc,
             _vdw_block(fb, nv, ham, d, s_min, s_max)
             s00, s01, s02, s10, s11, s12, s20, s21, s22 = _vdw_scatter(
                 fb, ib, nv, force, do_acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
-    if do_acc:
-        _add_virial(acc, s00, s01, s02, s10, s11, s12, s20, s21, s22)
+    return s00, s01, s02, s10, s11, s12, s20, s21, s22
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
