@@ -134,6 +134,7 @@ import numpy as np
 
 from . import closures as cl
 from .parameters import MODEL_CONSTANTS, ParameterSet, parameter_set
+from .provenance import code_version
 
 __all__ = [
     "CalibrationError",
@@ -1506,15 +1507,6 @@ class CalibrationResult:
         return cls.from_dict(json.loads(Path(path).read_text()))
 
 
-def _code_version() -> str:
-    try:
-        from .dem.result import code_version
-        return code_version()
-    except Exception:  # pragma: no cover
-        from . import __version__
-        return __version__
-
-
 def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
               steps: Sequence[str] = STEPS, on_missing: str = "raise", min_share: float = 0.8,
               rel_floor: float = 0.02, phi_c_tol: float = 0.005, n_passes: int = 2,
@@ -1629,7 +1621,7 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
         result = CalibrationResult(
             dataset=str(dataset), base_name=base.name, base_mu=base.mu, steps=fits,
             skipped=skipped, excluded=dict(good.attrs.get("excluded", {})), n_rows=len(df),
-            code_version=_code_version(),
+            code_version=code_version(),
             created=_dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
             options={"min_share": min_share, "rel_floor": rel_floor, "phi_c_tol": phi_c_tol,
                      "n_passes": n_passes, "blend": blend, "stress_vary": list(stress_vary),

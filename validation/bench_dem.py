@@ -63,7 +63,7 @@ REFERENCE = dict(phi=0.60, gamma_hat=1e-3, mu=0.1, contact="hookean", n_particle
 
 def _provenance() -> dict:
     from cohesive_rheology.dem.lammps import lammps_info
-    from cohesive_rheology.dem.result import code_version
+    from cohesive_rheology.provenance import code_version
 
     info = lammps_info()
     return {

@@ -32,7 +32,7 @@ import numpy as np
 
 import cohesive_rheology as cr
 from cohesive_rheology.continuum import equal_area_bands, solve_plane_shear_scaled
-from cohesive_rheology.continuum._common import code_version
+from cohesive_rheology.provenance import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
 PS4 = dataclasses.replace(cr.parameter_set("hertz-vdw", mu=0.1), alpha_4=0.1,

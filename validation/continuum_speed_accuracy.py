@@ -40,7 +40,7 @@ import numpy as np
 
 import cohesive_rheology as cr
 from cohesive_rheology.continuum import solve_chute
-from cohesive_rheology.continuum._common import code_version
+from cohesive_rheology.provenance import code_version
 from cohesive_rheology.continuum._local import local_state
 from cohesive_rheology.continuum.chute import bagnold_parameter_set, bagnold_velocity
 

@@ -46,7 +46,7 @@ sys.path.insert(0, str(ROOT))
 import cohesive_rheology as cr  # noqa: E402
 from cohesive_rheology import calibration as cal  # noqa: E402
 from cohesive_rheology import sweep as sw  # noqa: E402
-from cohesive_rheology.dem.result import code_version  # noqa: E402
+from cohesive_rheology.provenance import code_version  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "validation"))
 from calibrate_campaign import error_estimator_of  # noqa: E402

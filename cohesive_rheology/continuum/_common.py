@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import math
-import subprocess
 from dataclasses import dataclass
-from pathlib import Path
 
 from ..parameters import ParameterSet
+from ..provenance import code_version
 
 __all__ = ["ConvergenceError", "NoSteadyStateError", "Scales", "scales", "code_version"]
 
@@ -77,16 +76,3 @@ def scales(params: ParameterSet, diameter: float, density: float, stiffness: flo
     if hertz:
         return Scales(d, k, math.sqrt(k / rho) / d, rho)
     return Scales(d, k / d, math.sqrt(k / (rho * d)) / d, rho)
-
-
-def code_version() -> str:
-    """``git describe`` of the working tree, else the package version."""
-    try:
-        out = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
-                             text=True, timeout=5, cwd=Path(__file__).resolve().parent)
-        if out.returncode == 0 and out.stdout.strip():
-            return out.stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        pass
-    from .. import __version__
-    return __version__

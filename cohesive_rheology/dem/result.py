@@ -19,14 +19,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import subprocess
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..provenance import code_version
 from .scene import Scene
 
 __all__ = [
@@ -869,29 +868,6 @@ def homogeneity(
         pmax = max(pmax, float(np.sqrt(np.mean((p - p.mean()) ** 2)) / phi))
     ok = vmax <= HOMOGENEITY_VELOCITY_TOL and pmax <= HOMOGENEITY_PHI_TOL
     return bool(ok), vmax, pmax
-
-
-# ---------------------------------------------------------------------------- provenance
-def code_version() -> str:
-    """``cohesive_rheology.__version__`` plus ``git describe`` of the working tree if available."""
-    try:
-        from cohesive_rheology import __version__ as ver
-    except Exception:  # pragma: no cover
-        ver = "unknown"
-    try:
-        root = Path(__file__).resolve().parents[2]
-        out = subprocess.run(
-            ["git", "describe", "--always", "--dirty", "--tags"],
-            cwd=root,
-            capture_output=True,
-            text=True,
-            timeout=5,
-        )
-        if out.returncode == 0 and out.stdout.strip():
-            return f"{ver}+git.{out.stdout.strip()}"
-    except Exception:
-        pass
-    return str(ver)
 
 
 # ---------------------------------------------------------------------------- result
