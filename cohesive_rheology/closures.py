@@ -362,7 +362,7 @@ def p_inertial(phi: ArrayLike, gamma_hat: ArrayLike, phi_c: float, chi: float,
 
     Used for phi < phi_c; infinite at phi = phi_c (NaN there at gamma_hat = 0, a 0/0 that the
     blend of Eq. (10) resolves to the limit). In dimensional form
-    p = alpha_inert rho_s d^2 gdot^2 / |phi_c - phi|^chi, independent of the stiffness.
+    ``p = alpha_inert rho_s d^2 gdot^2 / |phi_c - phi|^chi``, independent of the stiffness.
     """
     phi = np.asarray(phi, dtype=np.float64)
     g = np.asarray(gamma_hat, dtype=np.float64)
@@ -885,7 +885,7 @@ def volume_fraction(p_hat: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, par
 
     The inverse of :func:`pressure` in phi on the branch where p is monotone increasing in phi:
     the whole range 0 < phi < 0.74 without cohesion, and phi_a < phi < 0.74 with cohesion (below
-    phi_a the |phi - phi_a| of Eq. (11) makes p decrease with phi). Above phi_c and for Bo* = 0 the
+    phi_a the ``|phi - phi_a|`` of Eq. (11) makes p decrease with phi). Above phi_c and for Bo* = 0 the
     inverse is closed form; cohesive points below phi_c are solved by a vectorised bracketing root
     finder (``scipy.optimize.elementwise.find_root``).
 

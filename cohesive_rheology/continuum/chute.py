@@ -418,7 +418,7 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     sweep_tol : float
         Relative velocity update at which the sweeps of a step stop.
     steady_tol : float
-        Steady state: max |d tau/dz + phi g sin(theta)| / (g_hat sin(theta)) below this.
+        Steady state: ``max |d tau/dz + phi g sin(theta)| / (g_hat sin(theta))`` below this.
     max_steps, max_sweeps : int
         Limits of the pseudo-time march and of the sweeps per step.
     check_existence : bool

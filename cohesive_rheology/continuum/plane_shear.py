@@ -571,7 +571,7 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
     max_strain, max_steps : float, int
         Give up (ConvergenceError) if not steady by this strain gamma_mean t / these steps.
     steady_tol : float
-        Steady when the relative stress spread (max S - min S)/|mean S| and the change of gamma
+        Steady when the relative stress spread ``(max S - min S)/|mean S|`` and the change of gamma
         per unit strain relative to gamma_mean are both below it.
     newton_tol : float
         Newton iterations stop when the update is below ``newton_tol`` gamma_mean (max norm; at
