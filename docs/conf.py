@@ -51,6 +51,13 @@ myst_enable_extensions = ["dollarmath", "colon_fence", "deflist"]
 myst_heading_anchors = 3
 
 autosummary_generate = True
+
+# autosummary ends a summary at the first ". "; "Eq. (9)" and "Sec. II" are not sentence ends
+import sphinx.ext.autosummary as _autosummary  # noqa: E402
+
+_autosummary.WELL_KNOWN_ABBREVIATIONS = tuple(_autosummary.WELL_KNOWN_ABBREVIATIONS) + (
+    " Eq.", " Eqs.", "(Eq.", "(Eqs.", " Sec.", "(Sec.", " Fig.", " Figs.", "(Fig.", " Ref.",
+    " e.g.", " i.e.", " cf.", " vs.")
 autodoc_default_options = {"members": False}
 autodoc_typehints = "none"          # numpydoc writes the types from the docstrings
 numpydoc_show_class_members = False
@@ -76,7 +83,8 @@ html_theme_options = {
     "footer_end": ["sphinx-version"],
 }
 html_sidebars = {"index": [], "getting_started": []}
-html_static_path: list[str] = []
+html_static_path = ["_static"]
+html_css_files = ["custom.css"]
 html_show_sourcelink = False
 
 def _have(modname: str) -> bool:
@@ -207,10 +215,13 @@ def _write_api_pages(app) -> None:
                 for n in groups[kind]:
                     value = getattr(mod, n)
                     text = repr(value)
-                    if len(text) > 70:
-                        text = f"{type(value).__name__} (see the source)"
                     doc = _attr_doc(n, value)
-                    lines += [f".. py:data:: {n}", f"   :value: {text}", ""]
+                    lines += [f".. py:data:: {n}"]
+                    if len(text) <= 70:
+                        lines += [f"   :value: {text}"]
+                    else:
+                        lines += [f"   :type: {type(value).__name__}"]
+                    lines += [""]
                     if doc:
                         lines += ["   " + doc, ""]
                 continue

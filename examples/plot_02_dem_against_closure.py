@@ -35,13 +35,15 @@ for gamma_hat in (1e-3, 4e-3, 1.6e-2):
               progress=False)
     results.append(res)
     print(f"gamma_hat = {gamma_hat:g}: p = {res.pressure:.3g} +- {res.pressure_err:.2g}, "
-          f"eta = {res.stress_ratio:.3f}, Z = {res.coordination:.2f}, "
-          f"homogeneous = {res.homogeneous}, stationary = {res.stationary}, "
-          f"{res.steps} steps in {res.wall_time:.1f} s")
+          f"eta = {res.stress_ratio:.3f} +- {res.stress_ratio_err:.2g}, "
+          f"Z = {res.coordination:.2f}\n    homogeneous {res.homogeneous}, "
+          f"stationary {res.stationary}, {res.steps} steps, strain {res.strain:.2g}")
 
 # %%
 # Against the closure
 # -------------------
+# Points from a box this small and runs this short are a demonstration, not a measurement of
+# the closure's accuracy: the calibration against the paper is in :doc:`/calibration`.
 g = np.logspace(-3.5, -1.3, 100)
 fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
 axes[0].loglog(g, cr.pressure(phi, g, bond, ps), "C0-", label=f"closure, Bo* = {bond:g}")
