@@ -142,10 +142,6 @@ API_PAGES = [
      "FiPy chute and plane-shear solvers that consume the closures."),
 ]
 
-#: top-level names of ``cohesive_rheology`` that belong on the parameters page, not closures
-_TOP_PARAMETERS = {"cohesive_rheology.parameters"}
-
-
 def _public_names(modname: str) -> list[str]:
     mod = importlib.import_module(modname)
     names = getattr(mod, "__all__", None)
@@ -181,6 +177,41 @@ def _kind(obj) -> str:
     return "data"
 
 
+def _sections(modname: str, names: list[str], level: str = "-") -> list[str]:
+    """autosummary tables (functions, classes) and data entries for ``modname.<names>``."""
+    mod = importlib.import_module(modname)
+    groups: dict[str, list[str]] = {"class": [], "function": [], "data": []}
+    for n in names:
+        obj = getattr(mod, n)
+        if not inspect.ismodule(obj):
+            groups[_kind(obj)].append(n)
+    lines = [f".. currentmodule:: {modname}", ""]
+    for kind, heading in (("function", "Functions"), ("class", "Classes"),
+                          ("data", "Constants")):
+        if not groups[kind]:
+            continue
+        lines += [heading, level * len(heading), ""]
+        if kind == "data":
+            for n in groups[kind]:
+                value = getattr(mod, n)
+                text = repr(value)
+                doc = _attr_doc(n, value)
+                lines += [f".. py:data:: {n}"]
+                if len(text) <= 70:
+                    lines += [f"   :value: {text}"]
+                else:
+                    lines += [f"   :type: {type(value).__name__}"]
+                lines += [""]
+                if doc:
+                    lines += ["   " + doc, ""]
+            continue
+        lines += [".. autosummary::", "   :toctree: generated", "   :nosignatures:"]
+        if kind == "class":
+            lines.append("   :template: class.rst")
+        lines += [""] + [f"   {n}" for n in groups[kind]] + [""]
+    return lines
+
+
 def _write_api_pages(app) -> None:
     outdir = DOCS / "api"
     outdir.mkdir(exist_ok=True)
@@ -188,50 +219,31 @@ def _write_api_pages(app) -> None:
     for page, title, modname, intro in API_PAGES:
         try:
             mod = importlib.import_module(modname)
-        except ModuleNotFoundError:
+        except ImportError:
             continue
         names = _public_names(modname)
+        lines = [title, "=" * len(title), "", intro, ""]
         if modname == "cohesive_rheology":
-            top_params = [n for n in names if getattr(getattr(mod, n), "__module__", "")
-                          in _TOP_PARAMETERS]
-            names = [n for n in names if n not in top_params and n not in ("get_include",)]
-        groups: dict[str, list[str]] = {"class": [], "function": [], "data": []}
-        for n in names:
-            obj = getattr(mod, n)
-            if inspect.ismodule(obj):
-                continue
-            groups[_kind(obj)].append(n)
-        lines = [title, "=" * len(title), "", intro, "", f".. currentmodule:: {modname}", ""]
-        if modname == "cohesive_rheology.parameters":
-            lines += ["``ParameterSet``, ``parameter_set``, ``PARAMETER_SETS`` and "
-                      "``MissingParameterError`` are also importable from ``cohesive_rheology``.",
-                      ""]
-        for kind, heading in (("function", "Functions"), ("class", "Classes"),
-                              ("data", "Constants")):
-            if not groups[kind]:
-                continue
-            lines += [heading, "-" * len(heading), ""]
-            if kind == "data":
-                for n in groups[kind]:
-                    value = getattr(mod, n)
-                    text = repr(value)
-                    doc = _attr_doc(n, value)
-                    lines += [f".. py:data:: {n}"]
-                    if len(text) <= 70:
-                        lines += [f"   :value: {text}"]
-                    else:
-                        lines += [f"   :type: {type(value).__name__}"]
-                    lines += [""]
-                    if doc:
-                        lines += ["   " + doc, ""]
-                continue
-            tmpl = "   :template: class.rst" if kind == "class" else None
-            lines += [".. autosummary::", "   :toctree: generated", "   :nosignatures:"]
-            if tmpl:
-                lines.append(tmpl)
-            lines.append("")
-            lines += [f"   {n}" for n in groups[kind]]
-            lines.append("")
+            # the parameter names are documented on the parameters page (same path)
+            params_mod = importlib.import_module("cohesive_rheology.parameters")
+            names = [n for n in names if getattr(params_mod, n, None) is not getattr(mod, n)]
+            lines += _sections(modname, names)
+        else:
+            # names re-exported at the top level are documented by that (shorter) path
+            top = [n for n in names if getattr(cohesive_rheology, n, None) is getattr(mod, n)
+                   and not inspect.ismodule(getattr(mod, n))
+                   and not isinstance(getattr(mod, n), (int, float, str, tuple))]
+            rest = [n for n in names if n not in top]
+            if top:
+                head = "Imported from ``cohesive_rheology``"
+                lines += [head, "-" * len(head), ""]
+                lines += _sections("cohesive_rheology", top, level="~")
+                if rest:
+                    head = f"In ``{modname}``"
+                    lines += [head, "-" * len(head), ""]
+                    lines += _sections(modname, rest, level="~")
+            else:
+                lines += _sections(modname, rest)
         text = "\n".join(lines)
         path = outdir / f"{page}.rst"
         if not path.exists() or path.read_text() != text:
