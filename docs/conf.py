@@ -222,7 +222,7 @@ def _write_api_pages(app) -> None:
         except ImportError:
             continue
         names = _public_names(modname)
-        lines = [title, "=" * len(title), "", intro, ""]
+        lines = [title, "=" * len(title), "", f".. py:module:: {modname}", "", intro, ""]
         if modname == "cohesive_rheology":
             # the parameter names are documented on the parameters page (same path)
             params_mod = importlib.import_module("cohesive_rheology.parameters")

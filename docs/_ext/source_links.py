@@ -2,8 +2,9 @@
 
 ``{src}`validation/dem_error_bars.py``` renders the path in code font and links a copy of the file
 (Sphinx's download mechanism), so each number in the guide points at the file or script it comes
-from.  A path that does not exist is a warning (an error under ``-W``), so a renamed or deleted
-source cannot leave a dead citation behind; a folder is shown without a link.
+from.  A file that moved into a subfolder of its top folder is found by its name; a path that
+cannot be found is a warning (an error under ``-W``), so a renamed or deleted source cannot leave
+a dead citation behind.  A folder is shown without a link.
 """
 
 from __future__ import annotations
@@ -27,6 +28,16 @@ def src_role(name, rawtext, text, lineno, inliner, options=None, content=None):
         title = target = text
     target = target.strip()
     path = root / target.split("#")[0]
+    if not path.exists():
+        # a file moved into a subfolder of its top folder (validation/x.py ->
+        # validation/studies/x.py) is found by its name
+        parts = Path(target).parts
+        found = sorted((root / parts[0]).glob(f"**/{parts[-1]}")) if len(parts) > 1 else []
+        if len(found) == 1:
+            path = found[0]
+            target = path.relative_to(root).as_posix()
+            if title == text:
+                title = target
     literal = nodes.literal(title, title, classes=["src-path"])
     if not path.exists():
         logger.warning("src: %s does not exist in the repository", target,
