@@ -261,6 +261,42 @@ def _write_api_pages(app) -> None:
 
 _write_api_pages(None)
 
+# ----------------------------------------------------------------------------- pages of others
+
+#: top-level pages that a toctree of the site lists by name
+_KNOWN_TOP = {"index", "getting_started", "closures", "parameters", "calibration",
+              "running_at_scale", "cfd"}
+
+
+def _write_if_changed(path: Path, text: str) -> None:
+    if not path.exists() or path.read_text() != text:
+        path.write_text(text)
+
+
+def _write_page_hooks() -> None:
+    """Snippets the guide includes (``guide/_*.md``, not pages themselves): the compiled-code
+    part of "own solver" (``docs/cfd.md`` when it exists) and a toctree of any other top-level
+    page, so that a page added to ``docs/`` is in the site (and no -W build fails on it)."""
+    guide = DOCS / "guide"
+    if (DOCS / "cfd.md").exists():
+        compiled = ("The numba module, the C header and the Fortran module, with their tests "
+                    "and speed, are on {doc}`/cfd`.\n\n```{toctree}\n:hidden:\n\n/cfd\n```\n")
+    else:
+        compiled = ("A numba, C or Fortran interface to the same equations is planned "
+                    "(`cohesive_rheology.jit`, a C header and a Fortran module); until it "
+                    "lands, call the numpy API on whole fields as above.\n")
+    _write_if_changed(guide / "_compiled.md", compiled)
+    extra = sorted(p.stem for p in DOCS.glob("*.md")
+                   if p.stem not in _KNOWN_TOP and not p.stem.startswith("_"))
+    more = ""
+    if extra:
+        more = ("## More pages\n\n```{toctree}\n:maxdepth: 1\n\n"
+                + "".join(f"/{s}\n" for s in extra) + "```\n")
+    _write_if_changed(guide / "_more.md", more)
+
+
+_write_page_hooks()
+
 
 def setup(app):
     return {"parallel_read_safe": True}
