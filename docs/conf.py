@@ -293,6 +293,12 @@ def _write_page_hooks() -> None:
         more = ("## More pages\n\n```{toctree}\n:maxdepth: 1\n\n"
                 + "".join(f"/{s}\n" for s in extra) + "```\n")
     _write_if_changed(guide / "_more.md", more)
+    reports = sorted(p.stem for p in (DOCS / "validation").glob("*.md")
+                     if p.stem not in {"index", "dem", "lammps", "continuum"}
+                     and not p.stem.startswith("_"))
+    more = ("```{toctree}\n:maxdepth: 1\n\n" + "".join(f"{s}\n" for s in reports) + "```\n"
+            if reports else "")
+    _write_if_changed(DOCS / "validation" / "_more.md", more)
 
 
 _write_page_hooks()
