@@ -37,6 +37,7 @@ __all__ = [
     "PARAMETER_SETS",
     "MissingParameterError",
     "parameter_set",
+    "complete_parameter_sets",
     "parameter_table_markdown",
     "MODEL_CONSTANTS",
 ]
@@ -303,6 +304,22 @@ def parameter_set(name: str, mu: float = 0.1) -> ParameterSet:
     raise ValueError(
         f"parameter set {name!r} has no friction coefficient mu = {mu!r}; available: "
         + ", ".join(f"{m:g}" for m in by_mu))
+
+
+def complete_parameter_sets() -> list[ParameterSet]:
+    """The named parameter sets that have every constant their model uses.
+
+    Returns
+    -------
+    list of ParameterSet
+        In the order of :data:`PARAMETER_SETS` (by name, then by friction coefficient).
+
+    Examples
+    --------
+    >>> [(ps.name, ps.mu) for ps in complete_parameter_sets()][:1]
+    [('hookean-vdw', 0.1)]
+    """
+    return [ps for by_mu in PARAMETER_SETS.values() for ps in by_mu.values() if ps.complete]
 
 
 def parameter_table_markdown() -> str:

@@ -1,15 +1,14 @@
-"""The `sweep` and `calibrate` subcommands (calibration_cli.add_cli), end to end on a dry run."""
+"""The `sweep` and `calibrate` subcommands (cohesive_rheology.cli), end to end on a dry run."""
 
 from __future__ import annotations
 
-import argparse
 import json
 
 import pytest
 
 pytest.importorskip("lmfit")
 
-from cohesive_rheology import calibration_cli  # noqa: E402
+from cohesive_rheology.cli import build_parser  # noqa: E402
 
 TOML = """
 name = "cli"
@@ -28,10 +27,7 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="cohesive-rheology")
-    sub = p.add_subparsers(dest="cmd", required=True)
-    calibration_cli.add_cli(sub)
-    return p
+    return build_parser()
 
 
 def test_sweep_dry_run_then_calibrate(tmp_path, capsys):

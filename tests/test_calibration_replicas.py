@@ -281,10 +281,9 @@ def test_synthetic_seed_scatter_coverage(m, kw):
 def test_cli_sweep_replicas_then_calibrate_pools_them(tmp_path, capsys):
     """`replicas = 3` in a sweep TOML (dry run) -> `calibrate` pools the three seeds of each
     point; `--no-pool-seeds --seed-error off` fits every run on its own errors."""
-    import argparse
     import json
 
-    from cohesive_rheology import calibration_cli
+    from cohesive_rheology.cli import build_parser
 
     out = tmp_path / "s.csv"
     toml = tmp_path / "s.toml"
@@ -303,8 +302,7 @@ seed = 1
 phi = [0.54, 0.56, 0.58, 0.60, 0.605]
 gamma_hat = [1e-5, 3e-5, 1e-4]
 """)
-    p = argparse.ArgumentParser(prog="cohesive-rheology")
-    calibration_cli.add_cli(p.add_subparsers(dest="cmd", required=True))
+    p = build_parser()
     args = p.parse_args(["sweep", str(toml), "--dry-run", "--workers", "0", "--no-progress",
                          "--output", str(out)])
     assert args.func(args) == 0

@@ -1,7 +1,8 @@
 """Tests of cohesive_rheology.sweep: TOML sweeps, resume after a kill, failure recording.
 
-The DEM is replaced by the fast closure-based runner of cohesive_rheology._sweep_fake, so these
-tests take seconds; the kill test really kills a sweep process with SIGKILL mid-scene.
+The DEM is replaced by the closure runner of the dry run with failures injected
+(``sweep_faults.faulty_runner``), so these tests take seconds; the kill test really kills a
+sweep process with SIGKILL mid-scene.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from pathlib import Path
 import pytest
 
 from cohesive_rheology import sweep as sw
-from cohesive_rheology._sweep_fake import model_runner
 from cohesive_rheology.dem import Scene
+from sweep_faults import crashing_runner, faulty_runner
 
 TOML = """
 name = "test"
@@ -103,10 +104,12 @@ def test_sweep_survives_kill_and_restart(tmp_path):
     calls = tmp_path / "calls"
     kw = {"calls_dir": str(calls), "hang_seed": 2}
     script = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(Path(__file__).resolve().parent)!r})
         from cohesive_rheology import sweep as sw
-        from cohesive_rheology._sweep_fake import model_runner
+        from sweep_faults import faulty_runner
         s = sw.load_sweep({str(toml)!r})
-        sw.run_sweep(s, workers=0, runner=model_runner, runner_kw={kw!r}, progress=False,
+        sw.run_sweep(s, workers=0, runner=faulty_runner, runner_kw={kw!r}, progress=False,
                      order="as-given")
         """)
     s = sw.load_sweep(toml)
@@ -124,7 +127,7 @@ def test_sweep_survives_kill_and_restart(tmp_path):
     df = sw.read_results(s.output)
     assert sorted(df["seed"]) == [0, 1]            # finished scenes were written as they ended
     assert set(df["status"]) == {"ok"}
-    rep = sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw, progress=False)
+    rep = sw.run_sweep(s, workers=0, runner=faulty_runner, runner_kw=kw, progress=False)
     assert (rep.skipped, rep.ran, rep.failed) == (2, 3, 0)
     df = sw.read_results(s.output)
     assert sorted(df["seed"]) == [0, 1, 2, 3, 4] and df["key"].is_unique
@@ -135,7 +138,7 @@ def test_sweep_survives_kill_and_restart(tmp_path):
         assert n_calls(calls, p.key) == 1            # never rerun
     assert n_calls(calls, s.points[2].key) == 2      # killed once, resumed once
     # a third run has nothing to do
-    rep = sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw, progress=False)
+    rep = sw.run_sweep(s, workers=0, runner=faulty_runner, runner_kw=kw, progress=False)
     assert rep.ran == 0 and rep.skipped == 5
     # provenance columns present
     for c in sw.PROVENANCE_COLUMNS:
@@ -148,7 +151,7 @@ def test_failures_are_recorded_and_excluded_from_fits(tmp_path):
 
     s = sw.load_sweep(write_toml(tmp_path))
     kw = {"fail_seed": 1, "inhomogeneous_seed": 3}
-    rep = sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw, progress=False)
+    rep = sw.run_sweep(s, workers=0, runner=faulty_runner, runner_kw=kw, progress=False)
     assert (rep.ok, rep.failed) == (3, 2)
     df = sw.read_results(s.output)
     f1 = df[df.seed == 1].iloc[0]
@@ -157,9 +160,9 @@ def test_failures_are_recorded_and_excluded_from_fits(tmp_path):
     assert f3["status"] == "failed" and f3["failure"].startswith("inhomogeneous")
     assert set(good_points(df)["seed"]) == {0, 2, 4}
     # failed scenes are finished: a rerun skips them unless asked to retry
-    assert sw.run_sweep(s, workers=0, runner=model_runner, runner_kw=kw,
+    assert sw.run_sweep(s, workers=0, runner=faulty_runner, runner_kw=kw,
                         progress=False).ran == 0
-    rep = sw.run_sweep(s, workers=0, runner=model_runner, retry_failed=True, progress=False)
+    rep = sw.run_sweep(s, workers=0, runner=faulty_runner, retry_failed=True, progress=False)
     assert (rep.ran, rep.ok) == (2, 2)
     df = sw.read_results(s.output)
     assert len(df) == 5 and set(df["status"]) == {"ok"}
@@ -175,7 +178,7 @@ def test_classify_blow_up():
 def test_process_pool(tmp_path):
     """Local parallel execution gives the same rows as the serial run."""
     s = sw.load_sweep(write_toml(tmp_path))
-    rep = sw.run_sweep(s, workers=2, runner=model_runner, progress=False)
+    rep = sw.run_sweep(s, workers=2, runner=faulty_runner, progress=False)
     assert rep.ok == 5
     df = sw.read_results(s.output)
     assert df["key"].is_unique and len(df) == 5
@@ -201,7 +204,7 @@ def test_dask_scheduler(tmp_path):
     s = sw.load_sweep(write_toml(tmp_path))
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=None) as cluster:
-        rep = sw.run_sweep(s, scheduler=cluster.scheduler_address, runner=model_runner,
+        rep = sw.run_sweep(s, scheduler=cluster.scheduler_address, runner=faulty_runner,
                            progress=False)
     assert rep.ok == 5
     df = sw.read_results(s.output)
@@ -211,8 +214,6 @@ def test_dask_scheduler(tmp_path):
 def test_a_crashing_worker_is_recorded_and_the_sweep_goes_on(tmp_path):
     """A scene that kills its worker process (abort, as a numba segfault would) is failed;
     the other scenes, broken with the pool, are rerun and finish."""
-    from cohesive_rheology._sweep_fake import crashing_runner
-
     s = sw.load_sweep(write_toml(tmp_path))
     rep = sw.run_sweep(s, workers=2, runner=crashing_runner, runner_kw={"crash_seed": 3},
                        progress=False)

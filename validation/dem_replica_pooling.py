@@ -278,10 +278,10 @@ def _plain(v):
 
 def simulate_state(state: str, seed: int, workdir: Path) -> dict:
     """One replica of a new state at the campaign's run length, run as a sweep point
-    (:func:`cohesive_rheology.sweep._execute`: the same row, status and provenance as a sweep
+    (:func:`cohesive_rheology.sweep.run_point`: the same row, status and provenance as a sweep
     CSV row); returns the cache record (the row under ``"row"``, the series)."""
     import cohesive_rheology
-    from cohesive_rheology.sweep import SweepPoint, _execute
+    from cohesive_rheology.sweep import SweepPoint, run_point
 
     scene = NEW_STATES[state].replace(seed=seed)
     point = SweepPoint(scene=scene, **RUN_SETTINGS)
@@ -289,7 +289,7 @@ def simulate_state(state: str, seed: int, workdir: Path) -> dict:
     ck = workdir / f"{state}-{seed}.npz"
     t0, c0 = time.perf_counter(), time.process_time()
     _LAST_SERIES.clear()
-    row = _execute(point, str(ck), _series_runner, SWEEP_NAME, {"keep_checkpoint": True})
+    row = run_point(point, str(ck), _series_runner, SWEEP_NAME, {"keep_checkpoint": True})
     if row["status"] != "ok" and not _LAST_SERIES:
         raise RuntimeError(f"{state} seed {seed}: {row['failure']}")
     rec = {
@@ -525,7 +525,7 @@ def write_sweep_csv(cache: dict[str, dict]) -> int:
     format of :func:`cohesive_rheology.sweep.run_sweep`; ``data/dem/replicas-mu0.1.toml`` lists
     the same points, so ``cohesive-rheology sweep data/dem/replicas-mu0.1.toml --list`` shows
     them done).  The calibration pools them with the seed-1 rows of the same scenes."""
-    from cohesive_rheology.sweep import _write_rows
+    from cohesive_rheology.sweep import write_results
 
     rows = [cache[k]["row"] for k in sorted(cache, key=lambda k: (cache[k]["state"],
                                                                   cache[k]["seed"]))
@@ -533,7 +533,7 @@ def write_sweep_csv(cache: dict[str, dict]) -> int:
             and cache[k]["scene"] == NEW_STATES[cache[k]["state"]].replace(
                 seed=cache[k]["seed"]).to_dict()]
     if rows:
-        _write_rows(SWEEP_CSV, rows)
+        write_results(SWEEP_CSV, rows)
     return len(rows)
 
 

@@ -18,6 +18,8 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ..checks import check_int, check_real
+
 __all__ = ["Scene", "CONTACT_MODELS", "COHESION_MODELS", "PHI_MAX", "MIN_PARTICLES"]
 
 CONTACT_MODELS = ("hookean", "hertz")
@@ -27,35 +29,6 @@ MIN_PARTICLES = 50
 #: Neighbour-list skin (in d) the built-in engine adds to the interaction range; used to check
 #: that the box is large enough for a unique minimum image.
 MIN_SKIN = 0.05
-
-
-def _check_real(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        try:
-            import numpy as np
-
-            if isinstance(value, np.generic) and np.isrealobj(value) and value.ndim == 0:
-                value = float(value)
-            else:
-                raise TypeError
-        except TypeError:
-            raise ValueError(f"{name} must be a real number, got {value!r}") from None
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"{name} must be finite, got {value!r}")
-    return value
-
-
-def _check_int(name: str, value: Any, what: str) -> int:
-    """``value`` as a Python int (numpy integers accepted, bools refused); ValueError
-    "``name`` must be ``what``" otherwise."""
-    if isinstance(value, bool) or not isinstance(value, int):
-        import numpy as np
-
-        if not isinstance(value, np.integer):
-            raise ValueError(f"{name} must be {what}, got {value!r}")
-        value = int(value)
-    return value
 
 
 @dataclass(frozen=True)
@@ -126,13 +99,13 @@ class Scene:
         def setf(name: str, value: float) -> None:
             object.__setattr__(self, name, value)
 
-        phi = _check_real("phi", self.phi)
+        phi = check_real("phi", self.phi)
         if not 0.0 < phi <= PHI_MAX:
             raise ValueError(f"phi must be in (0, {PHI_MAX}], got {phi}")
-        gamma_hat = _check_real("gamma_hat", self.gamma_hat)
+        gamma_hat = check_real("gamma_hat", self.gamma_hat)
         if gamma_hat <= 0.0:
             raise ValueError(f"gamma_hat must be > 0, got {gamma_hat}")
-        mu = _check_real("mu", self.mu)
+        mu = check_real("mu", self.mu)
         if mu < 0.0:
             raise ValueError(f"mu must be >= 0, got {mu}")
         if not isinstance(self.contact, str) or self.contact.lower() not in CONTACT_MODELS:
@@ -141,7 +114,7 @@ class Scene:
             raise ValueError(f"cohesion must be one of {COHESION_MODELS}, got {self.cohesion!r}")
         contact = self.contact.lower()
         cohesion = self.cohesion.lower()
-        bond = _check_real("bond", self.bond)
+        bond = check_real("bond", self.bond)
         if bond < 0.0:
             raise ValueError(f"bond (Bo*) must be >= 0, got {bond}")
         if cohesion == "none" and bond != 0.0:
@@ -154,28 +127,28 @@ class Scene:
                 "cohesion='rognon' (Eq. (4)) is defined in the paper for contact='hookean' only, "
                 f"got contact={contact!r}"
             )
-        n = _check_int("n_particles", self.n_particles, "an integer")
+        n = check_int("n_particles", self.n_particles, "an integer")
         if n < MIN_PARTICLES:
             raise ValueError(f"n_particles must be >= {MIN_PARTICLES}, got {n}")
-        seed = _check_int("seed", self.seed, "a non-negative integer")
+        seed = check_int("seed", self.seed, "a non-negative integer")
         if seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {seed}")
-        e = _check_real("restitution", self.restitution)
+        e = check_real("restitution", self.restitution)
         if not 0.0 < e <= 1.0:
             raise ValueError(f"restitution must be in (0, 1], got {e}")
-        dtf = _check_real("dt_fraction", self.dt_fraction)
+        dtf = check_real("dt_fraction", self.dt_fraction)
         if not 0.0 < dtf <= 0.5:
             raise ValueError(f"dt_fraction (time step / t_c) must be in (0, 0.5], got {dtf}")
-        theta = _check_real("theta", self.theta)
+        theta = check_real("theta", self.theta)
         if not 0.0 < theta <= 0.01:
             raise ValueError(f"theta (s_min/d) must be in (0, 0.01], got {theta}")
-        s_max = _check_real("s_max", self.s_max)
+        s_max = check_real("s_max", self.s_max)
         if not theta < s_max <= 0.5:
             raise ValueError(f"s_max must be in (theta={theta}, 0.5] (units of d), got {s_max}")
-        ktkn = _check_real("kt_over_kn", self.kt_over_kn)
+        ktkn = check_real("kt_over_kn", self.kt_over_kn)
         if not 0.0 < ktkn <= 1.0:
             raise ValueError(f"kt_over_kn must be in (0, 1], got {ktkn}")
-        dref = _check_real("hertz_overlap_ref", self.hertz_overlap_ref)
+        dref = check_real("hertz_overlap_ref", self.hertz_overlap_ref)
         if not 0.0 < dref <= 0.2:
             raise ValueError(f"hertz_overlap_ref must be in (0, 0.2], got {dref}")
 

@@ -1,13 +1,14 @@
-"""``cohesive-rheology chute`` and ``plane-shear`` subcommands; the lead's cli.py calls
-:func:`add_cli`."""
+"""``cohesive-rheology plane-shear`` and ``chute``: the FiPy continuum solvers in SI units."""
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
+__all__ = ["register", "cmd_chute", "cmd_plane_shear", "ORDER"]
 
-def add_cli(subparsers) -> None:
-    """Register ``chute`` and ``plane-shear`` on an argparse subparsers object (sets ``func``)."""
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``plane-shear`` and ``chute`` to the subcommands of ``cohesive-rheology``."""
     _add_plane_shear(subparsers)
     p = subparsers.add_parser("chute", help="steady chute profile (FiPy continuum solver)")
     p.add_argument("--set", default="hertz-vdw")
@@ -20,13 +21,13 @@ def add_cli(subparsers) -> None:
     p.add_argument("--bond", type=float, default=0.0)
     p.add_argument("--cells", type=int, default=200)
     p.add_argument("--csv", default=None, help="write the profile here")
-    p.set_defaults(func=_chute)
+    p.set_defaults(func=cmd_chute)
 
 
-def _chute(args: argparse.Namespace) -> int:
+def cmd_chute(args: argparse.Namespace) -> int:
+    """Solve the steady chute profile; exit status 3 when no steady state exists."""
+    from ..continuum import NoSteadyStateError, solve_chute
     from ..parameters import parameter_set
-    from .chute import solve_chute
-    from ._common import NoSteadyStateError
 
     ps = parameter_set(args.set, mu=args.mu)
     try:
@@ -68,15 +69,14 @@ def _add_plane_shear(subparsers) -> None:
                    help="gamma_r/(U/H); 0 switches the regularisation off")
     p.add_argument("--csv", default=None, help="write the profile here")
     p.add_argument("--progress", action="store_true")
-    p.set_defaults(func=_plane_shear)
+    p.set_defaults(func=cmd_plane_shear)
 
 
-def _plane_shear(args: argparse.Namespace) -> int:
-    import dataclasses
-
+def cmd_plane_shear(args: argparse.Namespace) -> int:
+    """Run plane shear to steady state and report the bands; exit status 4 when the solve
+    does not converge."""
+    from ..continuum import ConvergenceError, solve_plane_shear
     from ..parameters import parameter_set
-    from ._common import ConvergenceError
-    from .plane_shear import solve_plane_shear
 
     ps = parameter_set(args.set, mu=args.mu)
     if args.alpha4 is not None:
@@ -109,3 +109,7 @@ def _plane_shear(args: argparse.Namespace) -> int:
     if args.csv:
         r.to_frame().to_csv(args.csv, index=False)
     return 0
+
+
+#: Place in the help listing of ``cohesive-rheology``.
+ORDER = 50

@@ -1,0 +1,7 @@
+"""``python -m cohesive_rheology.cli``: the ``cohesive-rheology`` command."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
