@@ -19,5 +19,6 @@ from .parameters import (  # noqa: F401
     PARAMETER_SETS, MissingParameterError, ParameterSet, parameter_set,
 )
 from . import units  # noqa: F401
+from .export import get_include  # noqa: F401
 
 __version__ = "0.1.0"
