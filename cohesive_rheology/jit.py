@@ -9,8 +9,9 @@ the C header and Fortran module against both) to 1e-12 relative.
 
 **They do not validate their inputs.** Out-of-range or NaN inputs give NaN, inf or meaningless
 numbers instead of a ValueError; validate with the numpy API (or your own bounds) outside the
-loop. The valid domain is the numpy API's: 0 < phi < 0.74, 0 <= gamma_hat <= 100 (> 0 for the
-functions that need the rate, except where the static limit is defined), 0 <= bond <= 1.
+loop. The valid domain is the numpy API's: 0 < phi < 0.74, gamma_hat = 0 or 1e-100 <= gamma_hat
+<= 100, 0 <= bond <= 1. At gamma_hat = 0 (a cell at rest) every function returns the static limit
+of :func:`cohesive_rheology.static_limit` (:func:`static_limit` here), the limit gamma_hat -> 0+.
 
 Parameter vector
 ----------------
@@ -71,7 +72,7 @@ from .kernel_layout import (  # noqa: F401  (re-exported: the layout of the vect
 
 __all__ = [
     "pack", "pressure", "stress_ratio", "shear_stress", "pressure_stress_ratio",
-    "pressure_derivatives", "stress_derivatives", "volume_fraction",
+    "pressure_derivatives", "stress_derivatives", "volume_fraction", "static_limit",
     "N_PARAMS", "LAYOUT_VERSION", "FIELDS",
     "PHI_C", "CHI", "EPS", "ALPHA_QS", "ALPHA_INT", "ALPHA_INERT", "PHI_A", "ALPHA_COH1",
     "ALPHA_COH2", "ETA_S", "I_0", "ALPHA_1", "BETA_1", "GAMMA_HAT_0", "ALPHA_2", "BETA_2",
@@ -156,9 +157,174 @@ def _eta_from_p(phi, gamma_hat, bond, p, P):
     return eta
 
 
+# ---------------------------------------------------------------------------------------------
+# the static limit (gamma_hat = 0): cells at rest
+# ---------------------------------------------------------------------------------------------
+
+@_jit
+def _at_zero(coef, expo):
+    """lim_{g -> 0+} coef g^expo."""
+    if expo > 0.0:
+        return 0.0
+    if expo == 0.0:
+        return coef
+    if coef == 0.0:
+        return 0.0
+    return math.inf if coef > 0.0 else -math.inf
+
+
+@_jit
+def _signed_inf(x):
+    if x == 0.0:
+        return 0.0
+    return math.inf if x > 0.0 else -math.inf
+
+
+@_jit
+def _static_pressure(phi, bond, P):
+    """p, dp/dphi, dp/dgamma_hat at gamma_hat = 0 (limits gamma_hat -> 0+)."""
+    phi_c = P[PHI_C]
+    eps = P[EPS]
+    m = P[M_INT]
+    dbb0 = _at_zero(P[ALPHA_INT] * m, m - 1.0)    # d p_int / d gamma_hat at 0
+    bb = 0.0
+    if bond > 0.0:
+        bb = P[ALPHA_COH2] * math.exp(P[M_COH] * math.log(bond))
+    if phi >= phi_c:
+        s = phi - phi_c
+        p = P[ALPHA_QS] * _pow(s, eps) + bb
+        if s > 0.0:
+            dphi = P[ALPHA_QS] * eps * math.exp((eps - 1.0) * math.log(s))
+        elif eps < 1.0:
+            dphi = math.inf
+        elif eps == 1.0:
+            dphi = P[ALPHA_QS]
+        else:
+            dphi = 0.0
+        return p, dphi, dbb0
+    s = phi_c - phi
+    a = 0.0
+    da_dphi = 0.0
+    if bond > 0.0:
+        dist = phi - P[PHI_A]
+        cb = P[ALPHA_COH1] * bond
+        sign = 1.0 if dist > 0.0 else (-1.0 if dist < 0.0 else 0.0)
+        a = cb * abs(dist) / s
+        da_dphi = cb * sign / s + a / s
+    den = a + bb
+    if den > 0.0:
+        r = a / den
+        q = bb / den
+    else:
+        r = 0.0
+        q = 0.0
+    dg = 0.0
+    if r > 0.0:
+        dg = math.inf if math.isinf(dbb0) else r * r * dbb0
+    return bb * r, q * q * da_dphi, dg
+
+
+@_jit
+def static_limit(phi, bond, P):
+    """The closures at rest (gamma_hat = 0) and their derivatives, the limits gamma_hat -> 0+.
+
+    Returns ``(p, dp_dphi, dp_dgamma, eta, deta_dphi, deta_dgamma, tau, dtau_dphi,
+    dtau_dgamma)``, as :func:`cohesive_rheology.static_limit` on one point (see that function
+    for the formulas: eta0 = eta_s + K Bo*/p0 where the packing carries load at rest,
+    eta_hard(I_B) below phi_c without cohesion); the functions of this module return these
+    values at ``gamma_hat == 0``. No validation.
+
+    Examples
+    --------
+    >>> import cohesive_rheology as cr
+    >>> from cohesive_rheology import jit
+    >>> P = jit.pack(cr.parameter_set("hertz-vdw", mu=0.1))
+    >>> round(jit.static_limit(0.63, 0.0, P)[3], 3)     # the yield stress ratio eta_s
+    0.268
+    """
+    p0, p_phi, p_g = _static_pressure(phi, bond, P)
+    phi_c = P[PHI_C]
+    chi = P[CHI]
+    m = P[M_INT]
+    a1 = P[ALPHA_1]
+    b1 = P[BETA_1]
+    c1 = P[I0_POW_BETA_1]
+    a_int = P[ALPHA_INT]
+    below = phi < phi_c
+    loaded = p0 > 0.0
+    inert_held = below and not loaded          # p0 = 0 below phi_c: I -> I_B
+    at_phi_c = (not below) and not loaded      # phi = phi_c, Bo* = 0: p = p_int -> 0
+    s = phi_c - phi if below else 1.0
+    i_rest = 0.0
+    if inert_held:
+        i_rest = math.exp(0.5 * chi * math.log(s)) / math.sqrt(P[ALPHA_INERT])
+    x = _pow(i_rest, b1)
+    h0 = P[ETA_S] + a1 * x / (c1 + x)
+    if i_rest > 0.0:
+        dh0 = a1 * b1 * _pow(i_rest, b1 - 1.0) * c1 / ((c1 + x) * (c1 + x))
+    else:
+        dh0 = _at_zero(a1 * b1 / c1, b1 - 1.0)
+    dsoft0 = _at_zero(P[ALPHA_2] * P[BETA_2] / P[GAMMA0_POW_BETA_2], P[BETA_2] - 1.0)
+    coh = bond > 0.0
+    kb = 0.0
+    dkb = 0.0
+    dw0 = 0.0
+    k = 0.0
+    dk = 0.0
+    if coh:
+        k, dk = _cohesion_k(phi, P)
+        kb = k * bond
+        dkb = dk * bond
+        dw0 = -1.0 / (P[ALPHA_4] * math.sqrt(bond))
+    # values
+    coh_eta = 0.0 if kb == 0.0 else kb / p0
+    eta = h0 + coh_eta
+    tau = h0 * p0 + kb
+    # d/d phi
+    hard_phi = dh0 * (-0.5 * chi) * i_rest / s if inert_held else 0.0
+    if at_phi_c:
+        if math.isinf(p_phi):
+            hard_phi = -math.inf
+        elif p_phi == 0.0:
+            hard_phi = 0.0
+        else:
+            coef = -0.5 * a1 * b1 / c1 * math.pow(a_int, -0.5 * b1 - 1.0) * p_phi
+            hard_phi = _at_zero(coef, (1.0 - 0.5 * m) * b1 - m)
+    coh_phi = 0.0
+    if coh and loaded:
+        coh_phi = (dkb - (0.0 if kb == 0.0 else kb * p_phi) / p0) / p0
+    elif coh:
+        coh_phi = _signed_inf(dk - k * chi / s)
+    deta_dphi = hard_phi + coh_phi
+    # d/d gamma_hat
+    hard_g = dh0 / math.sqrt(p0) if loaded else 0.0
+    if inert_held and not coh:
+        hard_g = dh0 * _at_zero((2.0 - m) / (2.0 * a_int * (i_rest if i_rest > 0.0 else 1.0)),
+                                1.0 - m)
+    coef_c = a1 * b1 / c1 * (1.0 - 0.5 * m) * math.pow(a_int, -0.5 * b1)
+    expo_c = (1.0 - 0.5 * m) * b1 - 1.0
+    if at_phi_c:
+        hard_g = _at_zero(coef_c, expo_c)
+    coh_g = 0.0
+    if coh and loaded:
+        coh_g = 0.0 if kb == 0.0 else kb * (dw0 - p_g / p0) / p0
+    elif coh:
+        coh_g = -_signed_inf(kb)
+    deta_dg = hard_g - dsoft0 + coh_g
+    # tau = eta* p + K Bo* W, differentiated in that grouping (no inf - inf)
+    i_dh = i_rest * dh0 if i_rest > 0.0 else 0.0
+    dtau_dphi = (0.0 if p_phi == 0.0 else p_phi * (h0 - 0.5 * i_dh)) + dkb
+    tau_g_hard = math.sqrt(p0) * dh0 if loaded else 0.0
+    if at_phi_c:
+        tau_g_hard = _at_zero(a_int * coef_c, expo_c + m)
+    dtau_dg = (tau_g_hard + (0.0 if p_g == 0.0 else p_g * h0) - p0 * dsoft0
+               + (0.0 if kb == 0.0 else kb * dw0))
+    return p0, p_phi, p_g, eta, deta_dphi, deta_dg, tau, dtau_dphi, dtau_dg
+
+
 @_jit
 def stress_ratio(phi, gamma_hat, bond, P):
-    """Stress ratio eta = tau / p (Eqs. 13-15 with Eq. 19, 25 or 26), for gamma_hat > 0.
+    """Stress ratio eta = tau / p (Eqs. 13-15 with Eq. 19, 25 or 26); at rest the static limit.
 
     Same as :func:`cohesive_rheology.stress_ratio` on one point, without input validation.
 
@@ -170,13 +336,15 @@ def stress_ratio(phi, gamma_hat, bond, P):
     >>> round(jit.stress_ratio(0.62, 1e-4, 0.0, jit.pack(ps)), 4)
     0.2772
     """
+    if gamma_hat == 0.0:
+        return static_limit(phi, bond, P)[3]
     p = pressure(phi, gamma_hat, bond, P)
     return _eta_from_p(phi, gamma_hat, bond, p, P)
 
 
 @_jit
 def shear_stress(phi, gamma_hat, bond, P):
-    """Scaled shear stress tau = eta p (tau d/k Hookean, tau/k Hertz), for gamma_hat > 0.
+    """Scaled shear stress tau = eta p (tau d/k Hookean, tau/k Hertz); at rest the static limit.
 
     Examples
     --------
@@ -187,6 +355,8 @@ def shear_stress(phi, gamma_hat, bond, P):
     >>> bool(abs(tau / cr.shear_stress(0.62, 1e-4, 0.0, ps) - 1.0) < 1e-12)
     True
     """
+    if gamma_hat == 0.0:
+        return static_limit(phi, bond, P)[6]
     p = pressure(phi, gamma_hat, bond, P)
     return _eta_from_p(phi, gamma_hat, bond, p, P) * p
 
@@ -207,16 +377,20 @@ def pressure_stress_ratio(phi, gamma_hat, bond, P):
     >>> round(p, 7), round(eta, 4)
     (7.5e-05, 0.2772)
     """
+    if gamma_hat == 0.0:
+        st = static_limit(phi, bond, P)
+        return st[0], st[3]
     p = pressure(phi, gamma_hat, bond, P)
     return p, _eta_from_p(phi, gamma_hat, bond, p, P)
 
 
 @_jit
 def pressure_derivatives(phi, gamma_hat, bond, P):
-    """Pressure (Eq. 10) and its derivatives: ``(p, dp_dphi, dp_dgamma)``, for gamma_hat > 0.
+    """Pressure (Eq. 10) and its derivatives: ``(p, dp_dphi, dp_dgamma)``.
 
     Same as :func:`cohesive_rheology.pressure_derivatives` on one point (at phi == phi_c the
-    quasistatic-side derivative, +inf when eps < 1), without input validation.
+    quasistatic-side derivative, +inf when eps < 1; at gamma_hat = 0 the one-sided limits of
+    :func:`static_limit`), without input validation.
 
     Examples
     --------
@@ -227,6 +401,8 @@ def pressure_derivatives(phi, gamma_hat, bond, P):
     >>> round(dp_dphi, 6)   # alpha_QS eps (phi - phi_c)^(eps - 1) with eps = 1
     0.36
     """
+    if gamma_hat == 0.0:
+        return _static_pressure(phi, bond, P)
     phi_c = P[PHI_C]
     eps = P[EPS]
     m = P[M_INT]
@@ -271,7 +447,7 @@ def pressure_derivatives(phi, gamma_hat, bond, P):
 
 @_jit
 def stress_derivatives(phi, gamma_hat, bond, P):
-    """eta and tau = eta p with their derivatives, for gamma_hat > 0.
+    """eta and tau = eta p with their derivatives (at gamma_hat = 0 those of :func:`static_limit`).
 
     Returns ``(eta, deta_dphi, deta_dgamma, tau, dtau_dphi, dtau_dgamma)``, as
     :func:`cohesive_rheology.stress_derivatives` on one point, without input validation.
@@ -286,6 +462,9 @@ def stress_derivatives(phi, gamma_hat, bond, P):
     >>> max(abs(a / b - 1.0) for a, b in zip(out, ref)) < 1e-12
     True
     """
+    if gamma_hat == 0.0:
+        st = static_limit(phi, bond, P)
+        return st[3], st[4], st[5], st[6], st[7], st[8]
     p, p_phi, p_g = pressure_derivatives(phi, gamma_hat, bond, P)
     b1 = P[BETA_1]
     b2 = P[BETA_2]
@@ -329,7 +508,7 @@ def _log_a_residual(u, log_target, g2a, cb, smax, chi):
 
 @_jit
 def volume_fraction(p_hat, gamma_hat, bond, P):
-    """Volume fraction at which the blended pressure (Eq. 10) equals ``p_hat``, gamma_hat > 0.
+    """Volume fraction at which the blended pressure (Eq. 10) equals ``p_hat``.
 
     The inverse of :func:`pressure` in phi on its monotone branch (phi > phi_a when Bo* > 0), as
     :func:`cohesive_rheology.volume_fraction`: closed form above phi_c and for Bo* = 0, a
@@ -356,6 +535,8 @@ def volume_fraction(p_hat, gamma_hat, bond, P):
         return phi_c - math.exp(math.log(g2a / a_target) / P[CHI])
     smax = phi_c - P[PHI_A]
     cb = P[ALPHA_COH1] * bond
+    if g2a == 0.0:    # at rest: a(s) = cb (smax - s) / s = a_target
+        return phi_c - cb * smax / (a_target + cb)
     chi = P[CHI]
     lt = math.log(a_target)
     hi = math.log(smax)

@@ -211,7 +211,9 @@ def _assert_close(impl, col, got, want, scale, tol=RTOL):
     assert not np.any(np.isfinite(got[inf])), f"{impl} {col}: finite where numpy is not"
     both = inf & np.isinf(got) & np.isinf(want)
     assert np.array_equal(got[both], want[both]), f"{impl} {col}: infinities differ"
-    err = np.abs(got[~inf] - want[~inf]) / scale[~inf]
+    with np.errstate(invalid="ignore"):
+        err = np.where(got[~inf] == want[~inf], 0.0,
+                       np.abs(got[~inf] - want[~inf]) / scale[~inf])
     assert np.all(np.isfinite(got[~inf])), f"{impl} {col}: non-finite values"
     worst = int(np.argmax(err))
     assert err[worst] <= tol, (f"{impl} {col}: error {err[worst]:.3g} > {tol:g} "
@@ -266,6 +268,44 @@ def test_agrees_with_numpy(case, compiled, impl):
             assert np.all(back <= RTOL), f"{impl} vf: backward error {back.max():.3g}"
         else:
             _assert_close(impl, col, out[:, k], ref[col], _scale(col, ref, phi, g))
+
+
+numpy_static = pytest.mark.skipif(
+    not hasattr(cr, "static_limit"),
+    reason="the numpy closures of this version do not define the static limit at gamma_hat = 0")
+
+
+@numpy_static
+@pytest.mark.parametrize("impl", ["numba", "C", "Fortran"])
+def test_static_limit_agrees_with_numpy(case, compiled, impl):
+    """Cells at rest: every output at gamma_hat = 0 is numpy's static limit (to 1e-12)."""
+    ps, phi, g, b, *_ = case
+    lib = compiled.get(impl)
+    if impl == "Fortran" and lib is None:
+        pytest.skip("gfortran not installed: the Fortran module is not tested")
+    n = 20_000
+    phi, b = phi[:n].copy(), b[:n].copy()
+    phi[50:60], b[50:55] = ps.phi_a, 1e-5            # phi = phi_a: p0 = 0 with cohesion
+    z = np.zeros(n)
+    ref = _reference(ps, phi, z, b)
+    # pressures of other points at rest (without cohesion only phi > phi_c carries load)
+    lo = np.where(b > 0.0, ps.phi_a + 0.01, ps.phi_c)
+    pv = cr.pressure(lo + (0.70 - lo) * np.random.default_rng(5).random(n), z, b, ps)
+    ref["vf"] = cr.volume_fraction(pv, z, b, ps)
+    out = _run(impl, lib, phi, z, b, pv, jit.pack(ps))
+    for k, col in enumerate(COLS):
+        want = ref[col]
+        if col == "vf":
+            dv = cr.pressure_derivatives(want, z, b, ps)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                kappa = np.maximum(1.0, pv / (want * dv.dp_dphi))
+            _assert_close(impl, col, out[:, k], want, np.abs(want) * np.nan_to_num(kappa,
+                                                                                    nan=1.0))
+        else:
+            # numpy's fused pressure floors |phi - phi_c| at 1e-300: exactly on phi_c at rest
+            # without cohesion it returns alpha_QS (1e-300)^eps (down to ~1e-200) for 0, hence
+            # an absolute floor far below any physical value
+            _assert_close(impl, col, out[:, k], want, np.maximum(np.abs(want), 1e-140))
 
 
 def test_pressure_at_rest(compiled):

@@ -15,8 +15,9 @@
 ! type(cr_params) named constant with the provenance of every value.
 !
 ! NO INPUT VALIDATION: out-of-range or NaN inputs give NaN, inf or meaningless numbers. Valid
-! domain: 0 < phi < 0.74, 0 <= gamma_hat <= 100, 0 <= bond <= 1; the rate-dependent functions
-! need gamma_hat > 0.
+! domain: 0 < phi < 0.74, gamma_hat = 0 or 1e-100 <= gamma_hat <= 100, 0 <= bond <= 1. At
+! gamma_hat = 0 (a cell at rest) every function returns the static limit (the limit
+! gamma_hat -> 0+, cohesive_rheology.static_limit).
 module cohesive_rheology
   use, intrinsic :: iso_c_binding, only: c_double, c_int
   implicit none

@@ -1,4 +1,4 @@
-r"""The closures in a third-party solver: transient chute flow with py-pde and cohesive_rheology.jit.
+r"""The closures in a third-party solver: transient chute flow with py-pde and the jitted closures.
 
 Worked example of "use the closures in your own solver" (docs/cfd.md). py-pde
 (https://py-pde.readthedocs.io) supplies the grid, the field and the (implicit, adaptive) time
