@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import sys
 import time
 from pathlib import Path
 
@@ -30,6 +31,8 @@ KW = dict(theta_deg=24.0, depth=0.04, diameter=1e-3, density=2500.0, stiffness=1
 def load_example():
     spec = importlib.util.spec_from_file_location("pypde_chute", EXAMPLE)
     mod = importlib.util.module_from_spec(spec)
+    # registered by name so that numba's on-disk cache (cache=True) can find the module
+    sys.modules[spec.name] = mod
     spec.loader.exec_module(mod)
     return mod
 

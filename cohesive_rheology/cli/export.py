@@ -10,7 +10,8 @@ Examples
 
     cohesive-rheology export-c --set hookean-vdw --mu 0.1 > params.h
     cohesive-rheology export-fortran --set hertz-vdw --mu 0.1 > params.inc
-    cohesive-rheology export-c --set hookean-vdw --mu 0.1 --fit data/fits/hookean-vdw-mu0.1-N2000.json
+    cohesive-rheology export-c --set hookean-vdw --mu 0.1 \\
+        --fit data/fits/hookean-vdw-mu0.1-N2000.json
 """
 
 from __future__ import annotations
