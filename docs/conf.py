@@ -279,8 +279,9 @@ def _write_page_hooks() -> None:
     page, so that a page added to ``docs/`` is in the site (and no -W build fails on it)."""
     guide = DOCS / "guide"
     if (DOCS / "cfd.md").exists():
-        compiled = ("The numba module, the C header and the Fortran module, with their tests "
-                    "and speed, are on {doc}`/cfd`.\n\n```{toctree}\n:hidden:\n\n/cfd\n```\n")
+        compiled = ("The C header (`cohesive_rheology.get_include()`), the Fortran module, the "
+                    "parameter vector, cells at rest, a py-pde client and the speed of each are "
+                    "on {doc}`/cfd`.\n\n```{toctree}\n:hidden:\n\n/cfd\n```\n")
     else:
         compiled = ("A numba, C or Fortran interface to the same equations is planned "
                     "(`cohesive_rheology.jit`, a C header and a Fortran module); until it "
