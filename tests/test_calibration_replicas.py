@@ -117,11 +117,11 @@ def test_seed_error_adds_in_quadrature_to_single_runs_and_changes_the_weights():
     assert d.iloc[1]["stress_ratio_err"] == pytest.approx(4e-3)
     assert d.iloc[0]["pressure_err_run"] == 2e-4
     # the documented log-p weight: 1 / sqrt((e/p)^2 + s_p^2 + rel_floor^2)
-    sig = cal._sigma_log(d, 0.02)
+    sig = cal.log_pressure_sigma(d, 0.02)
     assert sig[0] == pytest.approx(math.sqrt((2e-4 / 0.012) ** 2 + 0.011**2 + 0.02**2))
     off = cal.replica_errors(frame(rows), BASE, seed_error=None)
     assert list(off["pressure_err"]) == [2e-4, 1e-5]
-    assert cal._sigma_log(off, 0.02)[0] == pytest.approx(math.hypot(2e-4 / 0.012, 0.02))
+    assert cal.log_pressure_sigma(off, 0.02)[0] == pytest.approx(math.hypot(2e-4 / 0.012, 0.02))
 
 
 def test_pooled_rows_get_no_extra_seed_error():

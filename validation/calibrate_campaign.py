@@ -23,12 +23,9 @@ Outputs:
 from __future__ import annotations
 
 import argparse
-import functools
 import glob
 import json
 import math
-import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -41,6 +38,7 @@ sys.path.insert(0, str(ROOT))
 import cohesive_rheology as cr  # noqa: E402
 from cohesive_rheology import calibration as cal  # noqa: E402
 from cohesive_rheology import sweep as sw  # noqa: E402
+from cohesive_rheology.provenance import ESTIMATOR_COMMIT  # noqa: E402
 
 FITS = ROOT / "data" / "fits"
 #: free fit of each system size: data/fits/hookean-vdw-mu0.1-N<N>.json
@@ -57,7 +55,7 @@ def rows_path(mu: float) -> Path:
 
 COMPLETION = completion_path(0.1)
 ROWS = rows_path(0.1)
-PARAMETER_FILE = ROOT / "cohesive_rheology" / "data" / "parameter_sets.csv"
+PARAMETER_FILE = cal.PARAMETER_FILE
 #: friction coefficients of Table I
 MUS = (0.1, 0.3, 0.5)
 #: the constants Table I prints (held in the completion fit)
@@ -83,34 +81,12 @@ def paper_campaign_particle_steps(strain: float = 10.0, n: int = 2000) -> tuple[
     return runs * per_point, desc
 
 
-#: the commit that replaced the blocking estimator (model fit of the blocking curve for short
-#: series): rows run by code before it carry the old errors, 1.3-1.6x short (docs/dem.md)
-ESTIMATOR_FIX = "b433889"
-
-
-@functools.cache
-def error_estimator_of(code_version: str) -> str:
-    """"current" if the row's code (``0.1.0+git.<hash>[-dirty]``) contains ESTIMATOR_FIX,
-    else "v0" (a dirty tree counts as its commit)."""
-    m = re.search(r"git\.([0-9a-f]{7,40})", str(code_version))
-    if not m:
-        print(f"warning: code_version {code_version!r} names no commit; taken as current")
-        return "current"
-    r = subprocess.run(["git", "merge-base", "--is-ancestor", ESTIMATOR_FIX, m.group(1)],
-                       cwd=ROOT, capture_output=True, check=False)
-    if r.returncode not in (0, 1):
-        raise SystemExit(f"git cannot compare {m.group(1)} with {ESTIMATOR_FIX}: "
-                         f"{r.stderr.decode().strip()}")
-    return "current" if r.returncode == 0 else "v0"
-
-
 def dataset():
     files = sorted(f for f in glob.glob(str(ROOT / "data" / "dem" / "*.csv")) if "dryrun" not in f)
     if not files:
         raise SystemExit("no data/dem/*.csv yet: run the sweeps first (cohesive-rheology sweep "
                          "data/dem/<name>.toml)")
-    df = cal.load_dataset(files)
-    df["error_estimator"] = [error_estimator_of(v) for v in df["code_version"]]
+    df = cal.with_error_estimators(cal.load_dataset(files), on_unknown="raise")
     return files, df
 
 
@@ -194,7 +170,7 @@ def _ve(fit: cal.CalibrationResult, step: str, name: str) -> str:
     st = fit.steps.get(step)
     if st is None or name not in st.values:
         return "not fitted"
-    v, e = cal._fmt(st.values[name], st.stderr.get(name))
+    v, e = cal.format_value_error(st.values[name], st.stderr.get(name))
     return f"{v} ± {e}" if e else v
 
 
@@ -276,46 +252,12 @@ def completion_rows(comp: cal.CalibrationResult, base: cr.ParameterSet,
     return rows
 
 
-def update_parameter_sets(rows: list[dict[str, str]]) -> None:
-    """Replace the (set, mu, name) rows of the package data file by ``rows``.
-
-    The Rognon set at mu = 0.1 keeps Table I's (illegible) alpha_inert (Sec. VI B), so its row
-    follows the Hookean + vdW mu = 0.1 fit.
-    """
-    import csv
-
-    with PARAMETER_FILE.open(newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        fields = reader.fieldnames
-        data = list(reader)
-    new = {(r["set"], f"{float(r['mu']):g}", r["name"]): r for r in rows}
-    for r in rows:
-        if r["set"] == "hookean-vdw" and float(r["mu"]) == 0.1 and r["name"] == "alpha_inert":
-            note = r["note"].replace("; Table I value illegible", "")
-            new[("hookean-rognon", "0.1", "alpha_inert")] = dict(
-                r, set="hookean-rognon",
-                note="Sec. VI B keeps the Hookean Table I value (illegible); the inertial regime "
-                     "is noncohesive, so the Hookean + vdW fit applies: " + note)
-    hit = set()
-    for i, d in enumerate(data):
-        k = (d["set"], f"{float(d['mu']):g}", d["name"])
-        if k in new:
-            data[i] = {f: new[k].get(f, "") for f in fields}
-            hit.add(k)
-    if set(new) - hit:
-        raise SystemExit(f"parameter_sets.csv has no rows for {sorted(set(new) - hit)}")
-    with PARAMETER_FILE.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields, lineterminator="\n")
-        w.writeheader()
-        w.writerows(data)
-
-
 def completion_table(comps: dict) -> str:
     lines = ["| mu | constant | ours | Table I | step (points) | reduced chi-square | data |",
              "|---|---|---|---|---|---|---|"]
     for mu, comp in comps.items():
         for n, (v, e, s) in comp.fitted.items():
-            val, unc = cal._fmt(v, e)
+            val, unc = cal.format_value_error(v, e)
             st = comp.steps[s]
             lines.append(f"| {mu:g} | `{n}` | {val} ± {unc} | missing (illegible) | {s} "
                          f"({st.n_points}) | {st.redchi:.3g} | {comp.dataset} |")
@@ -362,9 +304,9 @@ def completion_n_check(comp: cal.CalibrationResult, check: cal.CalibrationResult
            + ", ".join(f"{z0(o, 4):+.4f} ± {e:.4f} (mu = {mu:g}, {z0(o / e, 1):+.1f} combined "
                        "errors)" for mu, (o, e) in offs.items())
            + " from it.  The mu = 0.1 completion repeated on the N = 500 runs alone gives "
-           f"alpha_inert = {cal._fmt(v0, e0)[0]} ± {cal._fmt(v0, e0)[1]} "
-           f"({check.steps['inertial'].n_points} points) against {cal._fmt(v1, e1)[0]} ± "
-           f"{cal._fmt(v1, e1)[1]} at N = {n_c} ({z0(d, 1):+.1f} combined errors)")
+           f"alpha_inert = {cal.format_value_error(v0, e0)[0]} ± {cal.format_value_error(v0, e0)[1]} "
+           f"({check.steps['inertial'].n_points} points) against {cal.format_value_error(v1, e1)[0]} ± "
+           f"{cal.format_value_error(v1, e1)[1]} at N = {n_c} ({z0(d, 1):+.1f} combined errors)")
     if 0.1 in offs and abs(offs[0.1][0]) < offs[0.1][1]:
         txt += (": no size effect at mu = 0.1, where the N = 500 runs show no offset of phi_c "
                 "either")
@@ -531,7 +473,7 @@ def honest_comparison(now: dict, seed: dict, before: dict, sizes: list[int]) -> 
     def ve(st, k):
         if st is None or k not in st.values or st.stderr.get(k) is None:
             return "-"
-        v, e = cal._fmt(st.values[k], st.stderr[k])
+        v, e = cal.format_value_error(st.values[k], st.stderr[k])
         return f"{v} ± {e}"
 
     for n in sizes:
@@ -638,7 +580,7 @@ def main() -> int:
         rows += r
     print(f"wrote {FITS}/*.json and {FITS}/hookean-vdw-mu*-rows.csv")
     if args.update_parameter_sets:
-        update_parameter_sets(rows)
+        cal.update_parameter_sets(rows)
         print(f"updated {PARAMETER_FILE}; regenerate docs/parameters.md with "
               "`cohesive-rheology params --markdown > docs/parameters.md`")
     comp = comps[0.1]
@@ -775,7 +717,7 @@ def main() -> int:
           "measured and takes the quasistatic value; Hertz and Rognon points fall back to the "
           "Hookean values of a regime they lack), come in two kinds (column `errors`): "
           "`current`, the seed-to-seed part that the errors of the estimator since commit "
-          f"{ESTIMATOR_FIX} miss; `v0`, what the errors of the estimator before it miss at the "
+          f"{ESTIMATOR_COMMIT} miss; `v0`, what the errors of the estimator before it miss at the "
           "campaign's run length (its deficit on short series and the seed part together; the "
           "same replicas, the old estimator re-applied to their series).  This script marks "
           "each row's `error_estimator` from its code version (git ancestry of the commit): "
@@ -846,10 +788,10 @@ def main() -> int:
                 md.append(f"| {label} | skipped: {f.skipped.get('inertial', '')[:80]} |" + " |" * 9)
                 continue
             st = f.steps["inertial"]
-            v = {k: cal._fmt(st.values[k], st.stderr[k]) for k in st.varied}
+            v = {k: cal.format_value_error(st.values[k], st.stderr[k]) for k in st.varied}
             crit = f.steps.get("critical")
             if crit is not None:
-                c = {k: cal._fmt(crit.values[k], crit.stderr[k]) for k in crit.varied}
+                c = {k: cal.format_value_error(crit.values[k], crit.stderr[k]) for k in crit.varied}
                 ai = f"{c['alpha_int'][0]} ± {c['alpha_int'][1]}" if "alpha_int" in c else "-"
                 ac = f"{c['alpha_coh2'][0]} ± {c['alpha_coh2'][1]}" if "alpha_coh2" in c else "-"
                 cn = str(crit.n_points)

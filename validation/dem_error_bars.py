@@ -54,7 +54,8 @@ from pathlib import Path
 import numpy as np
 
 from cohesive_rheology.dem import Scene, run
-from cohesive_rheology.provenance import code_version, integrated_time, result_from_samples
+from cohesive_rheology.dem.result import integrated_time, result_from_samples
+from cohesive_rheology.provenance import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
 SERIES = ROOT / "data" / "dem_error_bars_series.npz"

@@ -53,7 +53,8 @@ from scipy import stats
 from cohesive_rheology.calibration import _as_replica
 from cohesive_rheology.dem import Scene
 from cohesive_rheology.dem.replicas import pool_replicas, pool_values
-from cohesive_rheology.provenance import code_version, result_from_samples
+from cohesive_rheology.dem import result_from_samples
+from cohesive_rheology.provenance import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
 SERIES = ROOT / "data" / "dem_error_bars_series.npz"

@@ -51,7 +51,7 @@ def _rows(path: Path):
 
 def _pool(path: Path):
     rows = _rows(path)
-    pooled = pool_replicas([cal._as_replica(r) for r in rows.to_dict("records")], on_bad="exclude")
+    pooled = pool_replicas([cal.row_as_replica(r) for r in rows.to_dict("records")], on_bad="exclude")
     return pooled, float(rows["wall_time"].sum())
 
 
