@@ -12,7 +12,7 @@ The same seed gives the same initial packing, but the trajectories part after a 
 steps (the blocked force loop sums in another order: chaos), so an old and a new run of a scene
 are two runs of one state that share their start.  Their difference should be within the
 errors of both, the seed-to-seed part of each included as the calibration includes it: each
-row's estimator from its code version (``calibrate_campaign.error_estimator_of``: ``v0`` for
+row's estimator from its code version (``cohesive_rheology.provenance.error_estimator``: ``v0`` for
 every old row, ``current`` for every new one), the table's ``current`` entry scaled to the
 row's N as 1/N, the ``v0`` entry unscaled, the regime classified under the Table I set of the
 row's mu.  The shared start makes the test lenient (the part of the seed-to-seed scatter
@@ -46,10 +46,14 @@ sys.path.insert(0, str(ROOT))
 import cohesive_rheology as cr  # noqa: E402
 from cohesive_rheology import calibration as cal  # noqa: E402
 from cohesive_rheology import sweep as sw  # noqa: E402
-from cohesive_rheology.provenance import code_version  # noqa: E402
+from cohesive_rheology.provenance import code_version, error_estimator  # noqa: E402
 
-sys.path.insert(0, str(ROOT / "validation"))
-from calibrate_campaign import error_estimator_of  # noqa: E402
+
+
+def error_estimator_of(version: str) -> str:
+    """The estimator of a row's errors (:func:`cohesive_rheology.provenance.error_estimator`)."""
+    return error_estimator(version, on_unknown="raise")
+
 
 OLD = ROOT / "data" / "dem_v0"
 NEW = ROOT / "data" / "dem"

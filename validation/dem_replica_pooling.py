@@ -50,7 +50,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
-from cohesive_rheology.calibration import _as_replica
+from cohesive_rheology.calibration import (SEED_SCATTER_FILE, rel_sd_error, row_as_replica,
+                                           seed_table_row, write_seed_scatter)
 from cohesive_rheology.dem import Scene
 from cohesive_rheology.dem.replicas import pool_replicas, pool_values
 from cohesive_rheology.dem import result_from_samples
@@ -358,7 +359,7 @@ STATE_REGIME: dict[str, tuple[str, str, str]] = {
     "cohesive_vdw": ("hookean", "vdw", "cohesive"),
     "cohesive_vdw_plateau": ("hookean", "vdw", "cohesive"),
 }
-SEED_TABLE = ROOT / "cohesive_rheology" / "data" / "seed_scatter.csv"
+SEED_TABLE = SEED_SCATTER_FILE
 TABLE_QUANTITIES = ("pressure", "shear_stress", "stress_ratio")
 
 
@@ -373,7 +374,7 @@ def analyse_new_state(state: str, cache: dict[str, dict]) -> dict | None:
     import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        pooled = pool_replicas([_as_replica(r["row"]) for r in recs], on_bad="exclude")
+        pooled = pool_replicas([row_as_replica(r["row"]) for r in recs], on_bad="exclude")
     out: dict = {
         "seeds": list(pooled.seeds), "excluded": [list(x) for x in pooled.excluded],
         "scene": {k: v for k, v in want.to_dict().items() if k != "seed"},
@@ -388,14 +389,6 @@ def analyse_new_state(state: str, cache: dict[str, dict]) -> dict | None:
         "all_replicas": all_replica_stats(pooled),
     }
     return out
-
-
-def _rel_sd_err(a: dict) -> float:
-    """Standard error of excess_rel: from the variance error, or for an unresolved (zero)
-    excess the 1-sigma upper value sqrt(excess_var_err) / |mean|."""
-    if a["excess"] > 0:
-        return a["excess_var_err"] / (2 * a["excess"] * abs(a["mean"]))
-    return math.sqrt(a["excess_var_err"]) / abs(a["mean"])
 
 
 def _v0_errors(strain: np.ndarray, six: np.ndarray, window: float) -> dict[str, tuple]:
@@ -462,22 +455,15 @@ def _table_row(state: str, q: str, a: dict, sc: dict) -> dict:
     """The keys and statistics of one seed-table row: state ``state``, quantity ``q``, its
     pooled statistics ``a`` (:meth:`PooledQuantity.to_dict`), scene dict ``sc``."""
     contact, cohesion, regime = STATE_REGIME[state]
-    return {"contact": contact, "cohesion": cohesion, "regime": regime, "quantity": q,
-            "rel_var": f"{a['excess_var_raw'] / a['mean'] ** 2:.4g}",
-            "rel_var_err": f"{a['excess_var_err'] / a['mean'] ** 2:.3g}",
-            "rel_sd": f"{a['excess_rel']:.4g}", "rel_sd_err": f"{_rel_sd_err(a):.3g}",
-            "ratio": f"{a['ratio']:.3f}", "ratio_err": f"{a['ratio_err']:.3f}",
-            "n_replicas": a["n_replicas"], "state": state, "phi": sc["phi"],
-            "gamma_hat": sc["gamma_hat"], "bond": sc["bond"], "mu": sc["mu"],
-            "n_particles": sc["n_particles"]}
+    return dict(pooled=a, contact=contact, cohesion=cohesion, regime=regime, quantity=q,
+                state=state, scene=sc)
 
 
 def write_seed_table(states: dict[str, dict], code_ver: str,
                      v0: dict[str, dict] | None = None) -> list[dict]:
-    """cohesive_rheology/data/seed_scatter.csv: one row per measured state and quantity, plus
-    the intermediate regime (not measured: taken equal to the quasistatic one, stated)."""
-    import csv
-
+    """cohesive_rheology/data/seed_scatter.csv (:func:`cohesive_rheology.calibration.
+    write_seed_scatter`): one row per measured state and quantity, plus the intermediate regime
+    (not measured: taken equal to the quasistatic state, stated)."""
     rows = []
     for state, res in states.items():
         if state not in STATE_REGIME or res is None:
@@ -492,29 +478,23 @@ def write_seed_table(states: dict[str, dict], code_ver: str,
                       f"target_rel_err {RUN_SETTINGS['target_rel_err']:g}")
             src = "data/dem_replica_states_series.npz (validation/dem_replica_pooling.py --run)"
         for q in TABLE_QUANTITIES:
-            rows.append({**_table_row(state, q, res["all_replicas"][q], sc),
-                         "run_length": length, "status": "measured", "source": src,
-                         "code_version": code_ver, "errors": "current"})
+            rows.append(seed_table_row(**_table_row(state, q, res["all_replicas"][q], sc),
+                                       run_length=length, status="measured", source=src,
+                                       code_version=code_ver, errors="current"))
     for state, res in (v0 or {}).items():
         sc = (states[state]["scene"] if state in states and states[state] is not None
               else NEW_STATES[state].to_dict())
         for q in TABLE_QUANTITIES:
-            rows.append({**_table_row(state, q, res["all_replicas"][q], sc),
-                         "run_length": ("strain 4, averages over the last 2 (dem_error_bars "
-                                        "short runs)" if state in ("quasistatic", "inertial")
-                                        else "campaign length (as the current rows)"),
-                         "status": "measured",
-                         "source": ("errors re-estimated from the cached series with the "
-                                    "estimator before b433889 (validation/dem_error_bars.py "
-                                    "block_average_v0)"),
-                         "code_version": code_ver, "errors": "v0"})
-    for r in [r for r in rows if r["state"] == "quasistatic"]:
-        rows.append({**r, "regime": "intermediate",
-                     "status": "assumed: equal to the quasistatic state (not measured)"})
-    with SEED_TABLE.open("w", newline="", encoding="utf-8") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+            rows.append(seed_table_row(
+                **_table_row(state, q, res["all_replicas"][q], sc),
+                run_length=("strain 4, averages over the last 2 (dem_error_bars short runs)"
+                            if state in ("quasistatic", "inertial")
+                            else "campaign length (as the current rows)"),
+                status="measured",
+                source=("errors re-estimated from the cached series with the estimator before "
+                        "b433889 (validation/dem_error_bars.py block_average_v0)"),
+                code_version=code_ver, errors="v0"))
+    rows = write_seed_scatter(rows, SEED_TABLE, intermediate_from="quasistatic")
     return rows
 
 
@@ -653,14 +633,14 @@ def main(argv: list[str] | None = None) -> int:
             a = res["all_replicas"][q]
             print(f"  {q:13s} mean {a['mean']:10.4g} scatter/within {a['ratio']:5.2f}±"
                   f"{a['ratio_err']:.2f} P(honest) {a['p_single_honest']:6.3f} seed part "
-                  f"{100 * a['excess_rel']:5.2f}±{100 * _rel_sd_err(a):.2f} % (one run's own "
+                  f"{100 * a['excess_rel']:5.2f}±{100 * rel_sd_error(a):.2f} % (one run's own "
                   f"{100 * a['within_err'] / abs(a['mean']):.2f} %)")
     print("== against the pre-b433889 estimator (v0) at campaign length: scatter / v0 error, "
           "missing relative sd")
     for state, res in v0.items():
         print(f"  {state:22s} M={res['n']:3d} " + "  ".join(
             f"{q[:5]} {a['ratio']:.2f}±{a['ratio_err']:.2f} {100 * a['excess_rel']:.2f}±"
-            f"{100 * _rel_sd_err(a):.2f} %" for q, a in res["all_replicas"].items()))
+            f"{100 * rel_sd_error(a):.2f} %" for q, a in res["all_replicas"].items()))
     print(f"wrote {OUT}, {SEED_TABLE} ({wall:.1f} s)")
     return 0
 

@@ -187,7 +187,7 @@ def seed_scatter(df, ref: ParameterSet, seed_error: Any = "measured", *,
     >>> reg, s_p, s_eta = seed_scatter(df, cr.parameter_set("hookean-vdw", 0.1),
     ...                                {r: (0.01, 0.02) for r in ("quasistatic", "intermediate",
     ...                                                           "inertial", "cohesive")})
-    >>> list(reg), list(s_p)
+    >>> reg.tolist(), s_p.tolist()
     (['inertial', 'quasistatic'], [0.01, 0.01])
     """
     n = len(df)
@@ -336,9 +336,9 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
     Rows are grouped by every :class:`~cohesive_rheology.dem.Scene` field but ``seed`` and by
     ``engine`` (runs of different length of one scene pool:
     :func:`~cohesive_rheology.dem.pool_replicas` notes that mean and scatter error stay right).
-    A group of M >= 2 becomes one row (index: its first row's) with the replica means of p, tau, eta, Z, I and the stress tensor, and as errors
-    the scatter standard errors ``std(ddof=1) / sqrt(M)``; with M < ``min_scatter_replicas``
-    the larger of that and ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (``s``: ``s_p`` or
+    A group of M >= 2 becomes one row (index: its first row's) with the replica means of p,
+    tau, eta, Z, I and the stress tensor, and as errors the scatter standard errors
+    ``std(ddof=1) / sqrt(M)``; with M < ``min_scatter_replicas`` the larger of that and ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (``s``: ``s_p`` or
     ``s_eta`` of the group, 0 if not given).  Single rows are kept unchanged.
 
     Parameters
@@ -369,7 +369,9 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
     >>> import pandas as pd
     >>> from cohesive_rheology.calibration import pool_seed_replicas
     >>> df = pd.DataFrame({"phi": [0.6, 0.6, 0.58], "gamma_hat": [1e-3] * 3, "seed": [1, 2, 1],
-    ...                    "pressure": [1e-3, 1.2e-3, 8e-4], "pressure_err": [1e-5] * 3})
+    ...                    "pressure": [1e-3, 1.2e-3, 8e-4], "pressure_err": [1e-5] * 3,
+    ...                    "shear_stress": [3e-4, 3.6e-4, 2.4e-4], "shear_stress_err": [1e-6] * 3,
+    ...                    "stress_ratio": [0.3] * 3, "stress_ratio_err": [0.01] * 3})
     >>> out = pool_seed_replicas(df)
     >>> list(out["n_replicas"]), list(out["seeds"])
     ([2, 1], ['1,2', '1'])

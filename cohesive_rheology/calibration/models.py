@@ -426,8 +426,8 @@ def eta_star_model() -> EtaStarModel:
     Examples
     --------
     >>> from cohesive_rheology.calibration import eta_star_model
-    >>> eta_star_model().independent_vars
-    ['inertial', 'gamma_hat']
+    >>> sorted(str(v) for v in eta_star_model().independent_vars)
+    ['gamma_hat', 'inertial']
     """
     return EtaStarModel()
 

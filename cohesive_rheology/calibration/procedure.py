@@ -20,7 +20,7 @@ from ..parameters import MODEL_CONSTANTS, ParameterSet, parameter_set
 from ..provenance import code_version
 from .dataset import good_points
 from .errors import replica_errors
-from .steps import _STEP_LABEL, STEP_TABLE, STEPS, STRESS_VARY, CalibrationError, StepFit, _jsonable
+from .steps import STEP_TABLE, STEPS, STRESS_VARY, CalibrationError, StepFit, _jsonable
 
 __all__ = ["CalibrationResult", "calibrate", "fitted_parameter_set"]
 
@@ -54,7 +54,7 @@ class CalibrationResult:
 
     def source(self, step: str) -> str:
         """Provenance string of a constant fitted in ``step``."""
-        return f"fitted: {self.dataset}, {_STEP_LABEL[step]}"
+        return f"fitted: {self.dataset}, {STEP_TABLE[step].label}"
 
     def parameter_set(self, base: ParameterSet | None = None) -> ParameterSet:
         """The base set with the fitted constants replaced (see :func:`fitted_parameter_set`)."""
@@ -67,7 +67,7 @@ class CalibrationResult:
             if s in self.steps:
                 lines.append("  " + self.steps[s].summary())
             elif s in self.skipped:
-                lines.append(f"  {_STEP_LABEL[s]}: skipped: {self.skipped[s]}")
+                lines.append(f"  {STEP_TABLE[s].label}: skipped: {self.skipped[s]}")
         return "\n".join(lines)
 
     # -- persistence ----------------------------------------------------------------------
@@ -291,13 +291,15 @@ def fitted_parameter_set(fit_file_or_result: CalibrationResult | str | Path,
     >>> base = cr.parameter_set("hookean-vdw", 0.1).published()
     >>> phi, g = np.meshgrid([0.50, 0.53, 0.56, 0.58], [1e-3, 3e-3, 1e-2])
     >>> df = pd.DataFrame({"phi": phi.ravel(), "gamma_hat": g.ravel(), "bond": 0.0, "mu": 0.1})
-    >>> df["pressure"] = cr.pressure(df["phi"], df["gamma_hat"], 0.0,
-    ...                              dataclasses.replace(base, alpha_inert=0.05))
+    >>> true = dataclasses.replace(base, alpha_inert=0.05)
+    >>> p = cr.pressure(df["phi"], df["gamma_hat"], 0.0, true)
+    >>> noise = np.random.default_rng(1).standard_normal(len(df))
+    >>> df["pressure"], df["pressure_err"] = p * (1 + 0.01 * noise), 0.01 * p
     >>> fit = calibrate(df, base, steps=("inertial",), fixed=("phi_c", "chi"), seed_error=None,
     ...                 dataset="synthetic")
     >>> path = fit.save(pathlib.Path(tempfile.mkdtemp()) / "fit.json")
     >>> ps = fitted_parameter_set(path)
-    >>> round(ps.alpha_inert, 4), ps.sources["alpha_inert"]
+    >>> round(ps.alpha_inert, 3), ps.sources["alpha_inert"]
     (0.05, 'fitted: synthetic, Appendix B step 1, Eq. (9) inertial fit')
     """
     fit = _as_result(fit_file_or_result)

@@ -62,13 +62,14 @@ def parameter_rows(fit_file_or_result: CalibrationResult | str | Path,
     >>> base = cr.parameter_set("hookean-vdw", 0.1).published()
     >>> phi, g = np.meshgrid([0.50, 0.53, 0.56, 0.58], [1e-3, 3e-3, 1e-2])
     >>> df = pd.DataFrame({"phi": phi.ravel(), "gamma_hat": g.ravel(), "bond": 0.0, "mu": 0.1})
-    >>> df["pressure"] = cr.pressure(df["phi"], df["gamma_hat"], 0.0,
-    ...                              dataclasses.replace(base, alpha_inert=0.05))
-    >>> df["pressure_err"] = 0.01 * df["pressure"]
+    >>> true = dataclasses.replace(base, alpha_inert=0.05)
+    >>> p = cr.pressure(df["phi"], df["gamma_hat"], 0.0, true)
+    >>> noise = np.random.default_rng(1).standard_normal(len(df))
+    >>> df["pressure"], df["pressure_err"] = p * (1 + 0.01 * noise), 0.01 * p
     >>> fit = calibrate(df, base, steps=("inertial",), fixed=("phi_c", "chi"), seed_error=None,
     ...                 dataset="synthetic")
-    >>> [(r["name"], r["value"]) for r in parameter_rows(fit)]
-    [('alpha_inert', '0.050000000')]
+    >>> [(r["name"], r["value"], r["uncertainty"]) for r in parameter_rows(fit)]
+    [('alpha_inert', '0.05012', '0.00011')]
     """
     fit = _as_result(fit_file_or_result)
     if base is None:
@@ -244,9 +245,9 @@ def update_parameter_sets(rows: Sequence[Mapping[str, str]],
     >>> row = {"set": "hookean-vdw", "mu": "0.1", "name": "alpha_inert", "value": "0.0123",
     ...        "uncertainty": "0.0004", "source": "fitted: test", "note": "test row"}
     >>> _ = update_parameter_sets([row], tmp)
-    >>> [line.split(",")[:4] for line in tmp.read_text().splitlines()
-    ...  if ",alpha_inert,0.0123," in line]
-    [['hookean-vdw', '0.1', 'alpha_inert', '0.0123'], ['hookean-rognon', '0.1', 'alpha_inert', '0.0123']]
+    >>> [line.split(",")[0] for line in tmp.read_text().splitlines()
+    ...  if ",0.1,alpha_inert,0.0123," in line]
+    ['hookean-vdw', 'hookean-rognon']
     """
     import csv
 

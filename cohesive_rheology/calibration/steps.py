@@ -37,17 +37,6 @@ class CalibrationError(ValueError):
     """
 
 
-#: What each step fits, for messages and provenance strings.
-_STEP_LABEL = {
-    "inertial": "Appendix B step 1, Eq. (9) inertial fit",
-    "quasistatic": "Appendix B step 2, Eq. (7) quasistatic fit",
-    "cohesive": "Appendix B step 3, Eq. (11) cohesive fit",
-    "critical": "step 4, Eqs. (8)+(12) at phi_c (Fig. 10)",
-    "stress": "step 5, Eqs. (13)-(15) stress-ratio fit",
-    "stress_cohesive": "step 6, Eq. (19) cohesive stress-ratio fit",
-}
-
-
 @dataclass
 class StepFit:
     """Result of one calibration step.
@@ -141,7 +130,7 @@ def _step_from_lmfit(step: str, res, varied: Sequence[str], data_index, selectio
     for n in varied:
         c = res.params[n].correl or {}
         correl[n] = {m: float(v) for m, v in c.items() if m in varied}
-    return StepFit(step=step, label=_STEP_LABEL[step], values=values, stderr=stderr,
+    return StepFit(step=step, label=STEP_TABLE[step].label, values=values, stderr=stderr,
                    varied=tuple(varied), correl=correl, n_points=int(res.ndata),
                    points=list(data_index), selection=selection, chisqr=float(res.chisqr),
                    redchi=float(res.redchi), success=bool(res.success),
@@ -157,7 +146,7 @@ def _require_points(step: str, names: Sequence[str], n: int, n_min: int, n_phi: 
         want = f"at least {n_min} points" + (f" at {n_phi_min} or more distinct phi"
                                               if n_phi is not None else "")
         raise CalibrationError(
-            f"{', '.join(names)} ({_STEP_LABEL[step]}): the data have {have} in this regime, "
+            f"{', '.join(names)} ({STEP_TABLE[step].label}): the data have {have} in this regime, "
             f"{want} are needed. Needed data: {needs}.")
 
 
@@ -165,19 +154,19 @@ def _check_fit(step: str, res, varied: Sequence[str], needs: str) -> None:
     bad_conv = not res.success
     if bad_conv:
         raise CalibrationError(
-            f"{', '.join(varied)} ({_STEP_LABEL[step]}): the Levenberg-Marquardt fit did not "
+            f"{', '.join(varied)} ({STEP_TABLE[step].label}): the Levenberg-Marquardt fit did not "
             f"converge ({res.message}). Check the starting values or add data: {needs}.")
     if not res.errorbars:
         raise CalibrationError(
-            f"{', '.join(varied)} ({_STEP_LABEL[step]}): no covariance could be estimated (the "
-            f"data do not constrain every parameter; a parameter may sit at a bound). "
+            f"{', '.join(varied)} ({STEP_TABLE[step].label}): no covariance could be estimated "
+            f"(the data do not constrain every parameter; a parameter may sit at a bound). "
             f"Needed data: {needs}.")
     loose = [n for n in varied
              if res.params[n].stderr is None or not np.isfinite(res.params[n].stderr)
              or res.params[n].stderr > abs(res.params[n].value)]
     if loose:
         raise CalibrationError(
-            f"{', '.join(loose)} ({_STEP_LABEL[step]}): the data cannot constrain "
+            f"{', '.join(loose)} ({STEP_TABLE[step].label}): the data cannot constrain "
             + ", ".join(f"{n} (fit {res.params[n].value:.3g} ± {res.params[n].stderr})"
                         for n in loose)
             + f": standard error larger than the value. Needed data: {needs}. "
@@ -640,10 +629,11 @@ def fit_stress_ratio_cohesive(df, ref: ParameterSet, *, vary: Sequence[str] = ("
 
 
 class Step(NamedTuple):
-    """One entry of :data:`STEP_TABLE`: the step's fit function and the options of
-    :func:`~cohesive_rheology.calibration.calibrate` it takes (calibrate's name -> the
-    function's keyword)."""
+    """One entry of :data:`STEP_TABLE`: what the step fits (``label``, with its equations), its
+    fit function, and the options of :func:`~cohesive_rheology.calibration.calibrate` it takes
+    (calibrate's name -> the function's keyword)."""
 
+    label: str
     fit: Callable[..., StepFit]
     options: Mapping[str, str]
 
@@ -653,13 +643,18 @@ _PRESSURE_OPTIONS = {"min_share": "min_share", "rel_floor": "rel_floor", "blend"
 
 #: The steps of :func:`~cohesive_rheology.calibration.calibrate`, in the order of Appendix B.
 STEP_TABLE: dict[str, Step] = {
-    "inertial": Step(fit_inertial, _PRESSURE_OPTIONS),
-    "quasistatic": Step(fit_quasistatic, _PRESSURE_OPTIONS),
-    "cohesive": Step(fit_cohesive, _PRESSURE_OPTIONS),
-    "critical": Step(fit_critical, {"phi_c_tol": "phi_c_tol", "rel_floor": "rel_floor",
-                                    "fixed": "fixed"}),
-    "stress": Step(fit_stress_ratio, {"stress_vary": "vary"}),
-    "stress_cohesive": Step(fit_stress_ratio_cohesive, {}),
+    "inertial": Step("Appendix B step 1, Eq. (9) inertial fit", fit_inertial,
+                     _PRESSURE_OPTIONS),
+    "quasistatic": Step("Appendix B step 2, Eq. (7) quasistatic fit", fit_quasistatic,
+                        _PRESSURE_OPTIONS),
+    "cohesive": Step("Appendix B step 3, Eq. (11) cohesive fit", fit_cohesive,
+                     _PRESSURE_OPTIONS),
+    "critical": Step("step 4, Eqs. (8)+(12) at phi_c (Fig. 10)", fit_critical,
+                     {"phi_c_tol": "phi_c_tol", "rel_floor": "rel_floor", "fixed": "fixed"}),
+    "stress": Step("step 5, Eqs. (13)-(15) stress-ratio fit", fit_stress_ratio,
+                   {"stress_vary": "vary"}),
+    "stress_cohesive": Step("step 6, Eq. (19) cohesive stress-ratio fit",
+                            fit_stress_ratio_cohesive, {}),
 }
 
 #: The step names, in the order of Appendix B.
