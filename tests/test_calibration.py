@@ -319,3 +319,71 @@ def test_committed_inhomogeneous_runs_are_failed_and_never_fitted(files, mu, ste
     flipped = cal.calibrate(_flip_to_good(df, bad.index), base, **kw)
     used_f = {i for st in flipped.steps.values() for i in st.points}
     assert set(bad.index) & used_f
+
+
+# --------------------------------------------------------------------------- package structure
+def test_regime_shares_are_the_elasticities_of_eq10():
+    """The share of a term is d ln p / d ln t of the blended pressure, Eq. (10): each term is
+    linear in its prefactor, so scaling alpha_qs, alpha_int, alpha_inert, alpha_coh1 or
+    alpha_coh2 by (1 + h) and differencing ln p (central, h = 1e-6) gives the share."""
+    phi = np.array([0.52, 0.56, 0.60, 0.612, 0.62, 0.63])
+    g = np.array([1e-2, 1e-5, 1e-3, 1e-1, 1e-3, 1e-6])
+    b = np.array([1e-3, 1e-3, 1e-4, 0.0, 1e-3, 0.0])
+    shares = cal.regime_shares(phi, g, b, TRUE)
+    h = 1e-6
+    for term, const in (("quasistatic", "alpha_qs"), ("intermediate", "alpha_int"),
+                        ("inertial", "alpha_inert"), ("cohesive_1", "alpha_coh1"),
+                        ("cohesive_2", "alpha_coh2")):
+        v = getattr(TRUE, const)
+        up = cr.pressure(phi, g, b, dataclasses.replace(TRUE, **{const: v * (1 + h)}))
+        dn = cr.pressure(phi, g, b, dataclasses.replace(TRUE, **{const: v * (1 - h)}))
+        elasticity = (np.log(up) - np.log(dn)) / (np.log1p(h) - np.log1p(-h))
+        np.testing.assert_allclose(shares[term], elasticity, atol=1e-6, err_msg=term)
+
+
+def test_step_table_walks_appendix_b_and_its_options_exist():
+    """calibrate walks STEP_TABLE in the order of Appendix B; every option a step takes is a
+    keyword of calibrate and of the step's fit function."""
+    import inspect
+
+    assert cal.STEPS == ("inertial", "quasistatic", "cohesive", "critical", "stress",
+                         "stress_cohesive")
+    cal_kw = inspect.signature(cal.calibrate).parameters
+    for name, step in cal.STEP_TABLE.items():
+        fit_kw = inspect.signature(step.fit).parameters
+        for opt, kw in step.options.items():
+            assert opt in cal_kw and kw in fit_kw, (name, opt, kw)
+        assert "Eq" in step.label
+
+
+def test_models_constrain_by_param_hints_and_guess_bounds_phi_c():
+    """The admissible ranges are parameter hints; Eq. (9) diverges at phi_c, so the inertial
+    guess bounds phi_c above the largest phi of the data."""
+    p = cal.InertialModel().make_params(phi_c=0.6, chi=2.0, alpha_inert=0.05)
+    assert p["phi_c"].max == pytest.approx(cl.PHI_MAX)
+    assert (p["chi"].min, p["chi"].max) == (0.1, 10.0)
+    phi = np.array([0.55, 0.60, 0.612])
+    y = np.log(cl.p_inertial(phi, 1e-3, 0.614, 2.08, 0.05))
+    q = cal.InertialModel().guess(y, phi=phi, gamma_hat=np.full(3, 1e-3), phi_c=0.613, chi=2.0)
+    assert q["phi_c"].min > 0.612 and q["phi_c"].value >= 0.614
+    assert q["alpha_inert"].value > 0
+    assert cal.BlendedPressureModel().make_params()["alpha_coh2"].min == 0.0
+
+
+def test_update_parameter_sets_replaces_rows_and_refuses_new_ones(tmp_path):
+    """Rows are replaced in place (the Rognon alpha_inert follows the Hookean + vdW one,
+    Sec. VI B); a row the table does not hold is an error, not an addition."""
+    import shutil
+
+    path = tmp_path / "parameter_sets.csv"
+    shutil.copy(cal.PARAMETER_FILE, path)
+    before = path.read_text().splitlines()
+    row = {"set": "hookean-vdw", "mu": "0.3", "name": "alpha_coh2", "value": "0.0321",
+           "uncertainty": "0.0011", "source": "fitted: test", "note": "n"}
+    cal.update_parameter_sets([row], path)
+    after = path.read_text().splitlines()
+    assert len(after) == len(before)
+    changed = [a for a, b in zip(after, before) if a != b]
+    assert changed == ["hookean-vdw,0.3,alpha_coh2,0.0321,0.0011,fitted: test,n"]
+    with pytest.raises(ValueError, match="no rows for"):
+        cal.update_parameter_sets([dict(row, name="alpha_99")], path)

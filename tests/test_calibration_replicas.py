@@ -415,3 +415,34 @@ def test_good_points_keeps_the_longest_of_one_trajectory():
     assert list(cal.good_points(d).index) == [20, 30, 40]
     d.loc[10, "engine"] = "lammps"
     assert list(cal.good_points(d).index) == [10, 20, 30, 40]
+
+
+def test_seed_table_written_by_the_package_is_read_back(tmp_path):
+    """write_seed_scatter writes what load_seed_scatter and seed_scatter read: rel_var is the
+    excess variance over mean^2, and the unmeasured intermediate regime takes the quasistatic
+    state's entries."""
+    a = dict(mean=0.012, excess_var_raw=(0.011 * 0.012) ** 2, excess_var_err=1e-8, excess=1.32e-4,
+             excess_rel=0.011, ratio=1.25, ratio_err=0.18, n_replicas=24)
+    sc = dict(phi=0.64, gamma_hat=1e-3, bond=0.0, mu=0.1, n_particles=500)
+    rows = [cal.seed_table_row(a, contact="hookean", cohesion=coh, regime=reg, quantity=q,
+                               state=st, scene=sc, run_length="x", status="measured",
+                               source="test", code_version="0")
+            for st, reg, coh in (("quasistatic", "quasistatic", "none"),
+                                 ("inertial", "inertial", "none"),
+                                 ("vdw", "cohesive", "vdw"))
+            for q in ("pressure", "stress_ratio")]
+    path = tmp_path / "seed.csv"
+    written = cal.write_seed_scatter(rows, path)
+    assert len(written) == len(rows) + 2
+    t = cal.load_seed_scatter(path)
+    assert set(t["regime"]) == set(cal.SEED_REGIMES)
+    inter = t[t["regime"] == "intermediate"]
+    assert set(inter["status"]) == {"assumed: equal to the quasistatic state (not measured)"}
+    df = pd.DataFrame([row(phi=0.64, gamma_hat=1e-5)])   # quasistatic under Table I
+    reg, sp, _ = cal.seed_scatter(df, BASE, path, scale_with_n=False)
+    assert reg[0] == "quasistatic" and sp[0] == pytest.approx(0.011, rel=1e-3)
+    with pytest.raises(ValueError, match="lack columns"):
+        cal.write_seed_scatter([{"contact": "hookean"}], path)
+    with pytest.raises(ValueError, match="regime"):
+        cal.seed_table_row(a, contact="hookean", cohesion="none", regime="viscous",
+                           quantity="pressure", state="x", scene=sc)

@@ -443,6 +443,30 @@ def estimator_note(df: pd.DataFrame) -> str:
             + ", ".join(f"`{x}`" for x in v0_sweeps) + ") and take the `v0` values.")
 
 
+COVERAGE = ROOT / "data" / "calibration_replica_coverage.json"
+
+
+def coverage_note() -> str:
+    """How often the pooled errors cover the true constant on synthetic data (the file of
+    ``validation/calibration_replica_coverage.py``), as a clause; "" without the file."""
+    if not COVERAGE.exists():
+        return ""
+    c = json.loads(COVERAGE.read_text())
+    su = c["setup"]
+
+    def rates(mode: str) -> str:
+        return ", ".join(f"{100 * r['covered']:.0f} ± {100 * r['covered_err']:.0f} % at M = "
+                         f"{r['replicas']}" for r in c["results"] if r["mode"] == mode)
+
+    n = c["results"][0]["trials"]
+    return (f"; on synthetic data, `validation/calibration_replica_coverage.py`: a seed part of "
+            f"{100 * su['seed_part']:g} % that the runs' errors miss, {len(su['phis'])} phi of "
+            f"the quasistatic step, {n} fits each, the scatter error alone puts the true eps "
+            f"within one standard error in {rates('scatter')}, against the nominal "
+            f"{100 * c['nominal']:.0f} % of Student-t with {len(su['phis']) - 2} degrees of "
+            f"freedom; the larger of it and the model error in {rates('model')}")
+
+
 SEED_N_SUMMARY = ROOT / "data" / "replicas_n2000" / "summary.json"
 
 
@@ -709,7 +733,8 @@ def main() -> int:
           "`dem.replicas.pool_replicas`: the replica mean and, as its error, std(ddof=1)/sqrt(M)"
           " from the scatter; below 8 replicas the larger of that and the model error "
           "sqrt(mean(e_i^2) + (s x)^2)/sqrt(M) (the scatter of few values is too noisy to "
-          "weight a fit: `tests/test_calibration_replicas.py`).  Every single run gets the "
+          "weight a fit: `tests/test_calibration_replicas.py`" + coverage_note() + ").  "
+          "Every single run gets the "
           "seed-to-seed relative sd s of its regime (arg-max of Eq. 10 under Table I) added in "
           "quadrature to its p and eta errors, so its log-p weight is "
           "1/sqrt((e/p)^2 + s_p^2 + rel_floor^2).  The values, measured with seed replicas "

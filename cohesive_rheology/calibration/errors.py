@@ -338,8 +338,9 @@ def pool_seed_replicas(df, *, min_scatter_replicas: int = 8, s_p=None, s_eta=Non
     :func:`~cohesive_rheology.dem.pool_replicas` notes that mean and scatter error stay right).
     A group of M >= 2 becomes one row (index: its first row's) with the replica means of p,
     tau, eta, Z, I and the stress tensor, and as errors the scatter standard errors
-    ``std(ddof=1) / sqrt(M)``; with M < ``min_scatter_replicas`` the larger of that and ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (``s``: ``s_p`` or
-    ``s_eta`` of the group, 0 if not given).  Single rows are kept unchanged.
+    ``std(ddof=1) / sqrt(M)``; with M < ``min_scatter_replicas`` the larger of that and
+    ``sqrt(mean(e_i^2) + (s x)^2) / sqrt(M)`` (``s``: ``s_p`` or ``s_eta`` of the group, 0 if
+    not given).  Single rows are kept unchanged.
 
     Parameters
     ----------
