@@ -538,7 +538,7 @@ def replica_errors(df, ref: ParameterSet, *, pool_seeds: bool = True,
 def rel_sd_error(pooled: Mapping[str, Any]) -> float:
     """Standard error of the relative seed-to-seed sd ``excess_rel`` of pooled replica
     statistics: from the variance error, or for an unresolved (zero) excess the one-sigma upper
-    value sqrt(excess_var_err) / |mean|.
+    value sqrt(excess_var_err) / abs(mean).
 
     Examples
     --------
@@ -580,8 +580,8 @@ def seed_table_row(pooled: Mapping[str, Any], *, contact: str, cohesion: str, re
     -------
     dict
         ``rel_var`` = excess variance / mean^2 (unbiased, may be negative), ``rel_sd`` =
-        sqrt(max(excess, 0)) / |mean|, their errors (for an unresolved, zero excess the error
-        of ``rel_sd`` is the one-sigma upper value sqrt(excess_var_err) / |mean|), ``ratio`` =
+        sqrt(max(excess, 0)) / abs(mean), their errors (for an unresolved, zero excess the error
+        of ``rel_sd`` is the one-sigma upper value sqrt(excess_var_err) / abs(mean)), ``ratio`` =
         scatter / own error, formatted as in the file.
 
     Examples
