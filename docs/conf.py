@@ -128,8 +128,6 @@ API_PAGES = [
      "The code version recorded in generated data."),
     ("jit", "Closures for compiled loops", "cohesive_rheology.jit",
      "The closures as numba scalar functions for users' own ``@numba.njit`` code."),
-    ("well_posedness", "Well-posedness", "cohesive_rheology.well_posedness",
-     "Well-posedness of the closures as a continuum model."),
     ("uncertainty", "Uncertainty", "cohesive_rheology.uncertainty",
      "Prediction bands from a parameter set's covariance."),
     ("dem", "DEM", "cohesive_rheology.dem",
