@@ -9,8 +9,6 @@ numpy API outside the loop.  Here a compiled loop fills a (phi, gamma_hat) field
 stress, and the result is compared with :func:`cohesive_rheology.shear_stress`.
 """
 
-import time
-
 import matplotlib.pyplot as plt
 import numba
 import numpy as np
@@ -21,6 +19,11 @@ from cohesive_rheology import jit
 ps = cr.parameter_set("hookean-vdw", mu=0.1)
 P = jit.pack(ps)
 bond = 1e-4
+
+# %%
+# A compiled loop
+# ---------------
+# ``jit.pressure`` and ``jit.stress_ratio`` take one state point and the packed vector ``P``.
 
 
 @numba.njit(cache=True)
@@ -36,15 +39,21 @@ def stress_field(phi, gamma_hat, bond, P):
 
 phi = np.linspace(0.50, 0.64, 300)
 gamma_hat = np.logspace(-6, -1, 250)
-stress_field(phi[:2], gamma_hat[:2], bond, P)          # compile once
-t0 = time.perf_counter()
 tau = stress_field(phi, gamma_hat, bond, P)
-t_jit = time.perf_counter() - t0
+
+# %%
+# The same numbers as the numpy API
+# ---------------------------------
+# Its speed against the numpy API and the C header is measured on :doc:`/cfd`.
 
 PHI, G = np.meshgrid(phi, gamma_hat)
 ref = cr.shear_stress(PHI, G, bond, ps)
-print(f"{tau.size} points in {t_jit * 1e3:.1f} ms; "
-      f"max relative difference to the numpy API {np.max(np.abs(tau / ref - 1)):.1e}")
+print(f"{tau.size} points; max relative difference to cohesive_rheology.shear_stress: "
+      f"{np.max(np.abs(tau / ref - 1)):.1e}")
+
+# %%
+# The field
+# ---------
 
 fig, ax = plt.subplots(figsize=(6, 4))
 cs = ax.contourf(PHI, G, np.log10(tau), levels=20, cmap="viridis")
