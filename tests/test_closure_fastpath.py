@@ -9,6 +9,7 @@ import pytest
 
 import cohesive_rheology as cr
 from cohesive_rheology import closures as C
+from cohesive_rheology.closures import fused
 
 
 SETS = [
@@ -20,11 +21,11 @@ SETS = [
 
 
 def _numpy(f, *args):
-    C.USE_FAST = False
+    fused.USE_FAST = False
     try:
         return f(*args)
     finally:
-        C.USE_FAST = True
+        fused.USE_FAST = True
 
 
 @pytest.mark.parametrize("ps", SETS)
@@ -53,7 +54,7 @@ def test_fast_validation_same_errors():
     with pytest.raises(ValueError, match="phi: 1 of 3"):
         cr.pressure([0.5, 0.9, 0.6], 1e-3, 0.0, ps)
     with pytest.raises(ValueError, match="gamma_hat"):
-        cr.stress_ratio([0.5, 0.6], [1e-3, 0.0], 0.0, ps)
+        cr.stress_ratio([0.5, 0.6], [1e-3, 1e-200], 0.0, ps)
     with pytest.raises(ValueError, match="bond"):
         cr.pressure(0.5, 1e-3, np.nan, ps)
     assert type(cr.pressure(0.6, 1e-3, 0.0, ps)) is float

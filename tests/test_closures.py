@@ -9,6 +9,7 @@ import pytest
 
 import cohesive_rheology as cr
 from cohesive_rheology import closures as C
+from cohesive_rheology.closures import fused
 
 HERTZ = cr.parameter_set("hertz-vdw", mu=0.1)
 ROGNON_COMPLETE = dataclasses.replace(cr.parameter_set("hookean-rognon", mu=0.1),
@@ -206,10 +207,10 @@ def test_bad_input_raises_naming_input(kw, match):
 
 
 def test_bad_input_message_counts_and_range():
-    with pytest.raises(ValueError, match=r"phi: 2 of 4 entries .*0 < phi < 0.7405"):
+    with pytest.raises(ValueError, match=r"phi: 2 of 4 entries .*0 < phi < 0.74048"):
         cr.pressure([0.5, 0.8, -0.1, 0.6], 1e-3, 0.0, HERTZ)
-    with pytest.raises(ValueError, match="gamma_hat"):
-        cr.stress_ratio(0.6, 0.0, 0.0, HERTZ)  # static packing: eta indeterminate
+    with pytest.raises(ValueError, match="gamma_hat: 1 of 2 entries"):
+        cr.stress_ratio(0.6, [1e-3, 1e-120], 0.0, HERTZ)  # below GAMMA_HAT_MIN, not at rest
 
 
 def test_check_false_skips_validation():
@@ -332,11 +333,11 @@ def test_domain_corners_finite_on_both_paths(ps):
         for b in (0.0, 1e-300, 1e-12, C.BOND_MAX):
             for f in (cr.pressure, cr.stress_ratio, cr.shear_stress, cr.inertial_number):
                 fast = f(phi, g, b, ps)
-                C.USE_FAST = False
+                fused.USE_FAST = False
                 try:
                     ref = f(phi, g, b, ps)
                 finally:
-                    C.USE_FAST = True
+                    fused.USE_FAST = True
                 assert np.all(np.isfinite(fast)) and np.all(np.isfinite(ref)), (f.__name__, g, b)
                 assert np.allclose(fast, ref, rtol=1e-10), (f.__name__, g, b)
             off = phi[phi != ps.phi_c]

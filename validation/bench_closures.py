@@ -1,29 +1,36 @@
-"""Benchmark: pressure + stress_ratio on 1e6 points, against a straightforward numpy reference.
+"""Benchmark: pressure + stress_ratio on 1e6 points, against a straightforward numpy reference and,
+optionally, against another version of the closures in the same process.
 
-Run:  python validation/bench_closures.py [--n 1000000] [--repeat 7]
+Run:  python validation/bench_closures.py [--n 1000000] [--repeat 7] [--base PATH]
 
 Prints evaluations per second (points for which both p and eta are computed, per second of wall
 time, one core) of
 
 * ``cohesive_rheology.pressure`` + ``cohesive_rheology.stress_ratio`` (public API, input
   validation on; the fused, cache-blocked evaluator),
-* the same public API on its numpy path (``closures.USE_FAST = False``),
+* the same public API on its reference path (``closures.fused.USE_FAST = False``),
 * a straightforward numpy implementation of Eqs. (10), (13)-(15), (19) written here,
+* with ``--base PATH``: the public functions of another version of the closures, loaded from
+  ``PATH`` (a ``closures.py`` module or a ``closures/`` package folder of that version, e.g. of
+  a ``git worktree add /tmp/base <commit>``) into this process under another name, on the same
+  points, its timings interleaved with ours,
 
-and the ratios, best of ``--repeat`` runs. Target (issue 2): >= 2e7 points/s and not slower
-than the reference. Also checks that the three agree.
+and the ratios, best of ``--repeat`` runs. Also checks that all of them agree.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import os
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 import cohesive_rheology as cr
-from cohesive_rheology import closures
+from cohesive_rheology.closures import fused
 
 
 def reference(phi, g, b, ps):
@@ -47,20 +54,29 @@ def reference(phi, g, b, ps):
     return p, eta
 
 
-def best_time(f, repeat):
-    f()  # warm-up (numba compile / cache load)
-    ts = []
-    for _ in range(repeat):
-        t = time.perf_counter()
-        f()
-        ts.append(time.perf_counter() - t)
-    return min(ts)
+def load_base(path: str):
+    """Another version's closures (module file or package folder) as ``cohesive_rheology._base``.
+
+    It is loaded inside this package so that its relative imports (``..parameters``) resolve.
+    """
+    target = Path(path)
+    if target.is_dir():
+        spec = importlib.util.spec_from_file_location(
+            "cohesive_rheology._base", target / "__init__.py",
+            submodule_search_locations=[str(target)])
+    else:
+        spec = importlib.util.spec_from_file_location("cohesive_rheology._base", target)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod
+    spec.loader.exec_module(mod)
+    return mod
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     ap.add_argument("--n", type=int, default=1_000_000)
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--base", default=None, help="closures.py (or closures/) of another version")
     args = ap.parse_args()
     ps = cr.parameter_set("hertz-vdw", mu=0.1)
     rng = np.random.default_rng(0)
@@ -74,33 +90,42 @@ def main() -> None:
         return cr.pressure(phi, g, b, ps), cr.stress_ratio(phi, g, b, ps)
 
     def api_numpy():
-        closures.USE_FAST = False
+        fused.USE_FAST = False
         try:
             return cr.pressure(phi, g, b, ps), cr.stress_ratio(phi, g, b, ps)
         finally:
-            closures.USE_FAST = True
+            fused.USE_FAST = True
 
     def ref():
         return reference(phi, g, b, ps)
 
-    (p1, e1), (p2, e2), (p3, e3) = api(), api_numpy(), ref()
-    err = max(np.max(np.abs(p1 / p3 - 1)), np.max(np.abs(e1 / e3 - 1)),
-              np.max(np.abs(p2 / p3 - 1)), np.max(np.abs(e2 / e3 - 1)))
-    t_api = best_time(api, args.repeat)
-    t_np = best_time(api_numpy, args.repeat)
-    t_ref = best_time(ref, args.repeat)
+    cases = {"cohesive_rheology API (fused blocks)": api,
+             "cohesive_rheology API (reference path)": api_numpy,
+             "numpy reference (anchor)": ref}
+    if args.base:
+        base = load_base(args.base)
+        cases["base version API (--base)"] = lambda: (base.pressure(phi, g, b, ps),
+                                                      base.stress_ratio(phi, g, b, ps))
+    results = {k: f() for k, f in cases.items()}  # warm-up and agreement
+    p3, e3 = results["numpy reference (anchor)"]
+    err = max(max(np.max(np.abs(p / p3 - 1)), np.max(np.abs(e / e3 - 1)))
+              for p, e in results.values())
+    best = {k: np.inf for k in cases}
+    for _ in range(args.repeat):  # interleaved, so that load changes hit every case alike
+        for k, f in cases.items():
+            t = time.perf_counter()
+            f()
+            best[k] = min(best[k], time.perf_counter() - t)
     print(f"pressure + stress_ratio on {n:.0e} points (hertz-vdw, mu=0.1), best of "
-          f"{args.repeat}, one process, OPENBLAS/OMP threads irrelevant (elementwise)")
-    print(f"  cohesive_rheology API (fused blocks) : "
-          f"{n / t_api:10.3e} points/s  ({t_api * 1e3:7.1f} ms)")
-    print(f"  cohesive_rheology API (reference path): {n / t_np:10.3e} points/s  "
-          f"({t_np * 1e3:7.1f} ms)")
-    print(f"  numpy reference (anchor)            : {n / t_ref:10.3e} points/s  "
-          f"({t_ref * 1e3:7.1f} ms)")
-    print(f"  ratio API / reference = {t_ref / t_api:.2f}; reference path / reference = "
-          f"{t_ref / t_np:.2f}; target >= 2e7 points/s: "
-          f"{'met' if n / t_api >= 2e7 else 'NOT met'}")
-    print(f"  max relative difference between the three: {err:.1e}")
+          f"{args.repeat} interleaved runs, one process")
+    for k, t in best.items():
+        print(f"  {k:40s}: {n / t:10.3e} points/s  ({t * 1e3:7.1f} ms)")
+    t_api = best["cohesive_rheology API (fused blocks)"]
+    print(f"  ratio API / anchor = {best['numpy reference (anchor)'] / t_api:.3f}")
+    if args.base:
+        print(f"  ratio API / base version = {best['base version API (--base)'] / t_api:.3f} "
+              "(> 1: this version is faster)")
+    print(f"  max relative difference between them: {err:.1e}")
     print(f"  (cpu count {os.cpu_count()}, load average {os.getloadavg()[0]:.2f})")
 
 
