@@ -124,3 +124,17 @@ def test_shapes_and_types():
     assert w.ill_posed.dtype == bool
     s = cr.well_posedness(0.58, 1e-3, 0.0, HERTZ)
     assert type(s.nu) is float and type(s.ill_posed) is bool
+
+
+def test_figure_script_runs(tmp_path, monkeypatch):
+    """Smoke test of validation/fig_well_posedness.py on its coarse grid."""
+    pytest.importorskip("matplotlib")
+    import runpy
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "validation" / "fig_well_posedness.py"
+    out = tmp_path / "wp.png"
+    monkeypatch.setattr(sys, "argv", [str(script), "--fast", "--out", str(out)])
+    runpy.run_path(str(script), run_name="__main__")
+    assert out.stat().st_size > 10_000

@@ -73,7 +73,7 @@ from .regimes import (PressureShares, PressureTerms, Regime, blend, pressure_sha
 from .stability import WellPosedness, well_posedness
 from .static import StaticLimit, static_limit
 
-# private names that calibration.regime_shares still calls (the public forms are
+# private names calibration.regime_shares calls (the public forms are
 # pressure_terms / pressure_shares)
 from .domain import state_inputs as _state_inputs
 from .regimes import _pressure_terms  # noqa: F401
