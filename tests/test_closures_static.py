@@ -196,3 +196,16 @@ def test_volume_fraction_at_rest_inverts_the_static_pressure():
         phi = np.linspace(max(ps.phi_a, 0.5) + 0.01, 0.66, 9)
         p = cr.pressure(phi, 0.0, 5e-5, ps)
         assert np.allclose(cr.volume_fraction(p, 0.0, 5e-5, ps), phi, atol=1e-9)
+
+
+@pytest.mark.parametrize("ps", SETS)
+def test_shares_and_regime_at_rest_are_the_limits(ps):
+    phi = _phis(ps)
+    for bond in (0.0, 5e-5):
+        s0 = cr.pressure_shares(phi, 0.0, bond, ps)
+        s1 = cr.pressure_shares(phi, 1e-60, bond, ps)
+        assert np.allclose(sum(s0), 1.0, rtol=1e-12)
+        assert np.allclose(np.array(s0), np.array(s1), atol=1e-9)
+        assert np.array_equal(cr.regime(phi, 0.0, bond, ps), cr.regime(phi, 1e-60, bond, ps))
+    assert cr.regime(0.58, 0.0, 0.0, ps) == cr.Regime.INERTIAL
+    assert cr.regime(0.58, 0.0, 5e-5, ps) == cr.Regime.COHESIVE

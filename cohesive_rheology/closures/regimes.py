@@ -224,13 +224,17 @@ def pressure_shares(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike,
         br_a = t.inertial + t.cohesive_1
         br_b = t.intermediate + t.cohesive_2
         tot_up = t.quasistatic + br_b
-        wa = np.where(np.isinf(br_a), 0.0, br_b / (br_a + br_b))
+        # both branches 0 (at rest without cohesion): a ~ g^2 << b ~ g^m, so branch a has
+        # weight 1; branch a = 0 (at rest at phi_a): p_inert is all of it as g -> 0
+        wa = np.where(np.isinf(br_a), 0.0,
+                      np.where(br_a + br_b > 0, br_b / (br_a + br_b), 1.0))
         wb = 1.0 - wa
-        fa_inert = np.where(np.isinf(br_a), 1.0, np.where(br_a > 0, t.inertial / br_a, 0.0))
+        fa_inert = np.where(np.isinf(br_a), 1.0, np.where(br_a > 0, t.inertial / br_a, 1.0))
         fb_int = np.where(br_b > 0, t.intermediate / br_b, 1.0)
         shares = (
             np.where(t.above, t.quasistatic / tot_up, 0.0),
-            np.where(t.above, t.intermediate / tot_up, wb * fb_int),
+            # tot_up = 0 only at phi_c at rest without cohesion, where p -> p_int
+            np.where(t.above, np.where(tot_up > 0, t.intermediate / tot_up, 1.0), wb * fb_int),
             np.where(t.above, 0.0, wa * fa_inert),
             np.where(t.above, 0.0, wa * (1.0 - fa_inert)),
             np.where(t.above, t.cohesive_2 / tot_up, wb * (1.0 - fb_int)),
@@ -277,8 +281,12 @@ def regime(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, params: Parame
     above, p_qs, p_int, p_inert, p_coh1, p_coh2 = _pressure_terms(phi, g, b, params)
     names = np.array([r.value for r in Regime])
     # index: 0 QS, 1 INT, 2 INERT, 3 COH
-    above_idx = np.where((p_qs >= p_int) & (p_qs >= p_coh2), 0, np.where(p_int >= p_coh2, 1, 3))
-    branch_a_small = (p_inert + p_coh1) < (p_int + p_coh2)
+    # all three 0 only at phi_c at rest without cohesion, where p -> p_int: intermediate
+    qs_wins = (p_qs >= p_int) & (p_qs >= p_coh2) & (p_qs > 0.0)
+    above_idx = np.where(qs_wins, 0, np.where(p_int >= p_coh2, 1, 3))
+    br_a, br_b = p_inert + p_coh1, p_int + p_coh2
+    # both 0 at rest without cohesion: the limit (p_inert ~ g^2 << p_int ~ g^m) is inertial
+    branch_a_small = (br_a < br_b) | ((br_a == 0.0) & (br_b == 0.0))
     below_idx = np.where(branch_a_small, np.where(p_inert >= p_coh1, 2, 3),
                          np.where(p_int >= p_coh2, 1, 3))
     idx = np.where(above, above_idx, below_idx)
