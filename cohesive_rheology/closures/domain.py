@@ -41,7 +41,11 @@ BOND_RANGE_TEXT = (f"0 <= bond <= {BOND_MAX!r} (modified Bond number Bo*; the pa
 
 
 def rate_range_text(all_rates: bool) -> str:
-    """Valid range of gamma_hat as the messages state it (``all_rates``: the pressure's)."""
+    """Valid range of gamma_hat as the messages state it (``all_rates``: the pressure's).
+
+    >>> rate_range_text(True)
+    '0 <= gamma_hat <= 100.0 (scaled shear rate)'
+    """
     if all_rates:
         return f"0 <= gamma_hat <= {GAMMA_HAT_MAX!r} (scaled shear rate)"
     return (f"gamma_hat == 0 (at rest: the static limit) or {GAMMA_HAT_MIN!r} <= gamma_hat <= "

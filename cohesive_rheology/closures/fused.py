@@ -19,8 +19,9 @@ import numpy as np
 from ..parameters import ParameterSet
 from .domain import (BOND_MAX, GAMMA_HAT_MAX, GAMMA_HAT_MIN, PHI_MAX, as_f64, bad_rate,
                      state_inputs)
+from .static import _static
 
-__all__ = ["USE_FAST", "MODE_PRESSURE", "MODE_ETA", "MODE_TAU", "MODE_INERTIAL", "evaluate"]
+__all__ = ["USE_FAST"]
 
 #: Use the fused evaluator (True) or the per-equation reference composition (False).
 USE_FAST = True
@@ -211,7 +212,5 @@ def evaluate(phi, gamma_hat, bond, params: ParameterSet, mode: int, check: bool)
 
 def _at_rest(phi, bond, params, mode):
     """The static limit (:func:`.static.static_limit`) of one output at points at rest."""
-    from .static import _static
-
     st = _static(phi, bond, params)
     return {MODE_ETA: st.eta, MODE_TAU: st.tau, MODE_INERTIAL: st.inertial}[mode]

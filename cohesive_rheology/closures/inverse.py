@@ -44,6 +44,16 @@ def volume_fraction(p_hat: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, par
     ValueError
         Bad input, or a pressure outside the range the model reaches on the monotone branch
         (the message says how many points and the reachable range).
+
+    Examples
+    --------
+    >>> import cohesive_rheology as cr
+    >>> ps = cr.parameter_set("hertz-vdw", mu=0.1)
+    >>> p = cr.pressure(0.60, 1e-3, 5e-5, ps)
+    >>> round(cr.volume_fraction(p, 1e-3, 5e-5, ps), 12)
+    0.6
+    >>> round(cr.volume_fraction(cr.pressure(0.63, 0.0, 0.0, ps), 0.0, 0.0, ps), 12)   # at rest
+    0.63
     """
     from scipy.optimize import elementwise
 
