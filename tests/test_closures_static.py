@@ -176,7 +176,7 @@ def test_rate_derivatives_at_rest_are_the_limits(ps, bond):
 
 @pytest.mark.parametrize("ps", SETS)
 def test_infinite_rate_derivatives_have_the_sign_of_the_flow_side(ps):
-    """Where a d/d gamma_hat at rest is +-inf, the derivative at small rates grows with that sign."""
+    """Where a d/d gamma_hat at rest is +-inf, the derivative at small rates grows, same sign."""
     phi = np.array([0.52, 0.56, 0.59, ps.phi_c + 2e-3, 0.64])
     for bond in (0.0, 5e-5):
         st = cr.static_limit(phi, bond, ps)

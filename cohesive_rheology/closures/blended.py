@@ -179,7 +179,7 @@ def inertial_number(phi: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, param
 
     The pressure is the blended model of Eq. (10). I is independent of the stiffness scaling:
     for Hertz p_hat = p/k and gamma_hat = gdot d sqrt(rho_s/k), so the ratio is the same. At rest
-    it is 0, or the Bagnold value |phi_c - phi|^(chi/2) / sqrt(alpha_inert) below phi_c without
+    it is 0, or the Bagnold value ``|phi_c - phi|^(chi/2) / sqrt(alpha_inert)`` below phi_c without
     cohesion (the limit gamma_hat -> 0 of the inertial regime).
 
     Examples

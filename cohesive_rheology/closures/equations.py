@@ -100,7 +100,7 @@ def p_inertial(phi: ArrayLike, gamma_hat: ArrayLike, phi_c: float, chi: float,
 
     Used for phi < phi_c; infinite at phi = phi_c (NaN there at gamma_hat = 0, a 0/0 that the
     blend of Eq. (10) resolves to the limit). In dimensional form
-    p = alpha_inert rho_s d^2 gdot^2 / |phi_c - phi|^chi, independent of the stiffness.
+    ``p = alpha_inert rho_s d^2 gdot^2 / |phi_c - phi|^chi``, independent of the stiffness.
 
     Examples
     --------
@@ -168,7 +168,9 @@ def eta_hard(inertial: ArrayLike, eta_s: float, alpha_1: float, I_0: float,
 
 
 def eta_hard_slope(inertial: ArrayLike, alpha_1: float, I_0: float, beta_1: float) -> np.ndarray:
-    r"""d eta_hard / d I of Eq. (14): alpha_1 beta_1 I^(beta_1-1) I_0^beta_1 / (I_0^beta_1 + I^beta_1)^2.
+    r"""d eta_hard / d I of Eq. (14).
+
+    alpha_1 beta_1 I^(beta_1-1) I_0^beta_1 / (I_0^beta_1 + I^beta_1)^2.
 
     At I = 0 it is 0 (beta_1 > 1), alpha_1 / I_0 (beta_1 = 1) or inf (beta_1 < 1).
 

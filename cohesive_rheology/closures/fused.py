@@ -1,8 +1,8 @@
 r"""Fused, cache-blocked evaluation of the blended closures (the fast path of the public API).
 
 The public blended functions evaluate Eq. (10) and Eqs. (13)-(15), (19)/(25)/(26) in blocks of
-``_BLOCK`` points that stay in cache (L2), sharing log(gamma_hat) and log|phi - phi_c| between the
-terms and using numpy's SIMD exp/log. The composition of the per-equation functions
+``_BLOCK`` points that stay in cache (L2), sharing log(gamma_hat) and ``log|phi - phi_c|``
+between the terms and using numpy's SIMD exp/log. The composition of the per-equation functions
 (:func:`.regimes.blend` of :func:`.regimes.pressure_terms`, and the stress-ratio equations) is the
 reference; ``tests/test_closure_fastpath.py`` checks that the two agree to round-off. Points at
 rest (gamma_hat = 0) of the rate-dependent outputs take the static limit of :mod:`.static`.

@@ -16,11 +16,11 @@ def volume_fraction(p_hat: ArrayLike, gamma_hat: ArrayLike, bond: ArrayLike, par
                     *, check: bool = True):
     r"""Volume fraction at which the blended pressure (Eq. 10) equals ``p_hat``.
 
-    The inverse of :func:`pressure` in phi on the branch where p is monotone increasing in phi:
-    the whole range 0 < phi < 0.74 without cohesion, and phi_a < phi < 0.74 with cohesion (below
-    phi_a the |phi - phi_a| of Eq. (11) makes p decrease with phi). Above phi_c and for Bo* = 0 the
-    inverse is closed form; cohesive points below phi_c are solved by a vectorised bracketing root
-    finder (``scipy.optimize.elementwise.find_root``).
+    The inverse of :func:`~cohesive_rheology.pressure` in phi on the branch where p is monotone
+    increasing in phi: the whole range 0 < phi < pi/sqrt(18) without cohesion, and phi_a < phi
+    with cohesion (below phi_a the ``|phi - phi_a|`` of Eq. (11) makes p decrease with phi).
+    Above phi_c and for Bo* = 0 the inverse is closed form; cohesive points below phi_c are solved
+    by a vectorised bracketing root finder (``scipy.optimize.elementwise.find_root``).
 
     Parameters
     ----------

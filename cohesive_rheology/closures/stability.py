@@ -74,8 +74,8 @@ def _fixed_pressure_rate_derivative(phi, g, b, params: ParameterSet):
     """(eta, p, d eta / d gamma_hat at fixed p and Bo*) for gamma_hat > 0.
 
     With I = gamma_hat / sqrt(p) and phi = phi(p, gamma_hat), the only phi dependence of eta at
-    fixed p is through K(phi): d eta/dg|_p = eta_hard'(I)/sqrt(p) - eta_soft'(g)
-    + K Bo* W'(g)/p + (Bo* W K'(phi)/p) dphi/dg|_p, dphi/dg|_p = -p_g / p_phi.
+    fixed p is through K(phi): ``d eta/dg at p = eta_hard'(I)/sqrt(p) - eta_soft'(g)
+    + K Bo* W'(g)/p + (Bo* W K'(phi)/p) dphi/dg``, with ``dphi/dg at p = -p_g / p_phi``.
     """
     eta, _, _, _, _, _, p, p_phi, p_g = _stress_and_derivatives(phi, g, b, params)
     phi, g, b = np.broadcast_arrays(phi, g, b)

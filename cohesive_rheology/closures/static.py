@@ -3,7 +3,7 @@ r"""The static limit: the closures at gamma_hat = 0 (cells at rest), with their 
 At rest the model is rate independent wherever something other than the rate carries the
 pressure. Every value below is the limit gamma_hat -> 0+ at fixed (phi, Bo*), so the closures are
 continuous at gamma_hat = 0; every derivative is the limit of the derivative (one-sided in
-gamma_hat). Notation: s = |phi - phi_c|, m = 2 eps / (eps + chi) (Eq. 8), W the rate factor of
+gamma_hat). Notation: ``s = |phi - phi_c|``, m = 2 eps / (eps + chi) (Eq. 8), W the rate factor of
 Eqs. (19)/(25)/(26) with W(0) = 1 and dW/dgamma_hat(0) = -1 / (alpha_4 sqrt(Bo*)), and
 K(phi) = alpha_3 phi (van der Waals, Eqs. 19 and 25) or alpha_5 (phi - phi_a) phi (Rognon, Eq. 26).
 
@@ -30,7 +30,7 @@ Stress ratio (Eqs. 13-15 with 18/19, 25 or 26)
     At phi = phi_a with Bo* > 0 (p0 = 0, finite cohesion) the van der Waals eta0 is +inf (tau0 is
     finite) and the Rognon one eta_hard(I_B) (its K vanishes there). The limit is not continuous
     in Bo* at 0 below phi_c: at any Bo* > 0 cohesion carries the load at rest and
-    eta0 -> eta_s + K s / (alpha_coh,1 |phi - phi_a|) as Bo* -> 0+.
+    ``eta0 -> eta_s + K s / (alpha_coh,1 |phi - phi_a|)`` as Bo* -> 0+.
 
 Shear stress
     tau0 = eta_hard(I0) p0 + K Bo* (finite everywhere, also where eta0 is infinite).
@@ -172,8 +172,8 @@ def static_limit(phi: ArrayLike, bond: ArrayLike, params: ParameterSet, *,
     Each is the limit gamma_hat -> 0+ at fixed phi and Bo* (see :mod:`.static` for the formulas per
     parameter set): p0 = p_QS + p_coh,2 above phi_c and the harmonic blend of p_coh,1 and p_coh,2
     below it (0 without cohesion); eta0 = eta_s + K(phi) Bo* / p0 where p0 > 0 (Eq. 18 for the
-    van der Waals sets) and eta_hard(I_B), I_B = |phi_c - phi|^(chi/2) / sqrt(alpha_inert), below
-    phi_c without cohesion. Derivatives in gamma_hat are one-sided and may be +-inf (they are
+    van der Waals sets) and eta_hard(I_B), ``I_B = |phi_c - phi|^(chi/2) / sqrt(alpha_inert)``,
+    below phi_c without cohesion. Derivatives in gamma_hat are one-sided and may be +-inf (they are
     where p grows like gamma_hat^m with m = 2 eps/(eps + chi) < 1); eta0 is +inf at phi = phi_a
     for van der Waals cohesion, where tau0 stays finite. No value is NaN for valid input.
 
