@@ -82,9 +82,13 @@ __all__ = [
 ]
 
 _jit = numba.njit(cache=True, error_model="numpy", nogil=True)
+# the helpers, and the public functions where other functions of this module call them, are
+# inlined at numba IR level: an ordinary call passing the parameter array costs a reference
+# count and ~10 arguments per call, as much as the arithmetic
+_inline = numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")
 
 
-@_jit
+@_inline
 def _pow(x, a):
     """x ** a for x >= 0 (0 ** a = 0 for a > 0), with the exponents of the paper's sets exact."""
     if a == 1.0:
@@ -96,7 +100,7 @@ def _pow(x, a):
     return math.exp(a * math.log(x))
 
 
-@_jit
+@_inline
 def _branch_b(gamma_hat, bond, P):
     """p_int + p_coh,2 (Eqs. 8, 12) and its gamma_hat derivative."""
     bb = P[ALPHA_INT] * math.exp(P[M_INT] * math.log(gamma_hat))
@@ -105,7 +109,6 @@ def _branch_b(gamma_hat, bond, P):
     return bb
 
 
-@_jit
 def pressure(phi, gamma_hat, bond, P):
     """Blended pressure, Eq. (10) (Eq. 6 at Bo* = 0); p d/k Hookean, p/k Hertz.
 
@@ -135,7 +138,11 @@ def pressure(phi, gamma_hat, bond, P):
     return 0.0
 
 
-@_jit
+_pressure_inline = _inline(pressure)
+pressure = _jit(pressure)
+
+
+@_inline
 def _cohesion_k(phi, P):
     """K(phi), dK/dphi of eta = eta* + K Bo* W / p: alpha_3 phi (vdW), alpha_5 (phi - phi_a) phi."""
     if P[COHESION] == COHESION_ROGNON:
@@ -143,7 +150,7 @@ def _cohesion_k(phi, P):
     return P[ALPHA_3] * phi, P[ALPHA_3]
 
 
-@_jit
+@_inline
 def _eta_from_p(phi, gamma_hat, bond, p, P):
     """Eqs. (13)-(15) with I = gamma_hat / sqrt(p), plus Eq. (19)/(25) or (26)."""
     x = _pow(gamma_hat / math.sqrt(p), P[BETA_1])
@@ -161,7 +168,7 @@ def _eta_from_p(phi, gamma_hat, bond, p, P):
 # the static limit (gamma_hat = 0): cells at rest
 # ---------------------------------------------------------------------------------------------
 
-@_jit
+@_inline
 def _at_zero(coef, expo):
     """lim_{g -> 0+} coef g^expo."""
     if expo > 0.0:
@@ -173,14 +180,14 @@ def _at_zero(coef, expo):
     return math.inf if coef > 0.0 else -math.inf
 
 
-@_jit
+@_inline
 def _signed_inf(x):
     if x == 0.0:
         return 0.0
     return math.inf if x > 0.0 else -math.inf
 
 
-@_jit
+@_inline
 def _static_pressure(phi, bond, P):
     """p, dp/dphi, dp/dgamma_hat at gamma_hat = 0 (limits gamma_hat -> 0+)."""
     phi_c = P[PHI_C]
@@ -224,7 +231,6 @@ def _static_pressure(phi, bond, P):
     return bb * r, q * q * da_dphi, dg
 
 
-@_jit
 def static_limit(phi, bond, P):
     """The closures at rest (gamma_hat = 0) and their derivatives, the limits gamma_hat -> 0+.
 
@@ -322,6 +328,10 @@ def static_limit(phi, bond, P):
     return p0, p_phi, p_g, eta, deta_dphi, deta_dg, tau, dtau_dphi, dtau_dg
 
 
+_static_limit_inline = _inline(static_limit)
+static_limit = _jit(static_limit)
+
+
 @_jit
 def stress_ratio(phi, gamma_hat, bond, P):
     """Stress ratio eta = tau / p (Eqs. 13-15 with Eq. 19, 25 or 26); at rest the static limit.
@@ -337,8 +347,8 @@ def stress_ratio(phi, gamma_hat, bond, P):
     0.2772
     """
     if gamma_hat == 0.0:
-        return static_limit(phi, bond, P)[3]
-    p = pressure(phi, gamma_hat, bond, P)
+        return _static_limit_inline(phi, bond, P)[3]
+    p = _pressure_inline(phi, gamma_hat, bond, P)
     return _eta_from_p(phi, gamma_hat, bond, p, P)
 
 
@@ -356,8 +366,8 @@ def shear_stress(phi, gamma_hat, bond, P):
     True
     """
     if gamma_hat == 0.0:
-        return static_limit(phi, bond, P)[6]
-    p = pressure(phi, gamma_hat, bond, P)
+        return _static_limit_inline(phi, bond, P)[6]
+    p = _pressure_inline(phi, gamma_hat, bond, P)
     return _eta_from_p(phi, gamma_hat, bond, p, P) * p
 
 
@@ -378,13 +388,12 @@ def pressure_stress_ratio(phi, gamma_hat, bond, P):
     (7.5e-05, 0.2772)
     """
     if gamma_hat == 0.0:
-        st = static_limit(phi, bond, P)
+        st = _static_limit_inline(phi, bond, P)
         return st[0], st[3]
-    p = pressure(phi, gamma_hat, bond, P)
+    p = _pressure_inline(phi, gamma_hat, bond, P)
     return p, _eta_from_p(phi, gamma_hat, bond, p, P)
 
 
-@_jit
 def pressure_derivatives(phi, gamma_hat, bond, P):
     """Pressure (Eq. 10) and its derivatives: ``(p, dp_dphi, dp_dgamma)``.
 
@@ -445,6 +454,10 @@ def pressure_derivatives(phi, gamma_hat, bond, P):
     return bb * r, q * q * da_dphi, q * q * da_dg + r * r * dbb_dg
 
 
+_pressure_derivatives_inline = _inline(pressure_derivatives)
+pressure_derivatives = _jit(pressure_derivatives)
+
+
 @_jit
 def stress_derivatives(phi, gamma_hat, bond, P):
     """eta and tau = eta p with their derivatives (at gamma_hat = 0 those of :func:`static_limit`).
@@ -463,9 +476,9 @@ def stress_derivatives(phi, gamma_hat, bond, P):
     True
     """
     if gamma_hat == 0.0:
-        st = static_limit(phi, bond, P)
+        st = _static_limit_inline(phi, bond, P)
         return st[3], st[4], st[5], st[6], st[7], st[8]
-    p, p_phi, p_g = pressure_derivatives(phi, gamma_hat, bond, P)
+    p, p_phi, p_g = _pressure_derivatives_inline(phi, gamma_hat, bond, P)
     b1 = P[BETA_1]
     b2 = P[BETA_2]
     sp = math.sqrt(p)
@@ -496,7 +509,7 @@ def stress_derivatives(phi, gamma_hat, bond, P):
             deta_dg * p + eta * p_g)
 
 
-@_jit
+@_inline
 def _log_a_residual(u, log_target, g2a, cb, smax, chi):
     """log a(s) - log a_target and its u-derivative at s = exp(u) (Eqs. 9 + 11 below phi_c)."""
     s = math.exp(u)
