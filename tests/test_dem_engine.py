@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from cohesive_rheology.dem import Scene, run
-from cohesive_rheology.dem.engine import DEMBlowUpError, RunInterrupted, prepare
-from cohesive_rheology.dem import _kernels as K
+from cohesive_rheology.dem.builtin import DEMBlowUpError, RunInterrupted, prepare
+from cohesive_rheology.dem.builtin import kernels as K
 
 
 def short(phi, gamma_hat, strain=3.0, avg=1.5, n=250, **kw):
@@ -39,7 +39,7 @@ def test_preparation_is_seeded():
 def test_preparation_numbers_particles_cell_by_cell():
     # prepare() renumbers the packing cell by cell (memory locality of the pair loop); the
     # numbering must be a permutation of the packing and leave the cell keys non-decreasing
-    from cohesive_rheology.dem.engine import spatial_order
+    from cohesive_rheology.dem.builtin import spatial_order
 
     sc = Scene(phi=0.55, gamma_hat=1e-3, n_particles=200, seed=3)
     st = prepare(sc)
@@ -130,7 +130,7 @@ def test_blow_up_is_reported_with_advice():
 
 def test_memory_grows_linearly():
     # cell list + Verlet list: state bytes per particle independent of N (100 000 fit in ~0.1 GB)
-    from cohesive_rheology.dem.engine import make_state
+    from cohesive_rheology.dem.builtin import make_state
 
     per = []
     for n in (2000, 16000):
@@ -158,7 +158,7 @@ def test_short_last_chunk_gives_finite_averages():
 
 def test_target_error_checks_are_sparse_and_resume_safe():
     """The target_rel_err check runs every 10 samples early, then at 5-10 % intervals."""
-    from cohesive_rheology.dem.result import check_due as _check_due
+    from cohesive_rheology.dem.stationarity import check_due as _check_due
 
     due = [n for n in range(1, 20001) if _check_due(n)]
     assert due[:3] == [10, 20, 30]

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from cohesive_rheology.dem import Scene
-from cohesive_rheology.dem import _kernels as K
-from cohesive_rheology.dem.engine import advance, kernel_params, make_state
+from cohesive_rheology.dem.builtin import kernels as K
+from cohesive_rheology.dem.builtin import advance, kernel_params, make_state
 
 BIG = dict(n_particles=2000, phi=0.3)  # any valid scene; kernels get their own box
 
@@ -110,7 +110,7 @@ def test_rognon_maximum_attraction():
 
 
 def random_cluster(n: int, L: float, phi_seed: int, scene: Scene, vscale: float = 0.05):
-    from cohesive_rheology.dem._kernels import random_sequential_packing
+    from cohesive_rheology.dem.builtin.kernels import random_sequential_packing
 
     pos, placed = random_sequential_packing(n, L, 0.97, phi_seed, 10**6)  # slight overlaps
     assert placed == n

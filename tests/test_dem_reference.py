@@ -54,7 +54,7 @@ def write_reference() -> None:
     """Write both reference files with the code of this checkout."""
     import tempfile
 
-    from cohesive_rheology.dem.builtin.loop import RunInterrupted
+    from cohesive_rheology.dem.builtin import RunInterrupted
 
     DATA.mkdir(exist_ok=True)
     out = {}

@@ -28,18 +28,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cohesive_rheology.dem import _kernels as K
-from cohesive_rheology.dem.engine import (
-    CHECKPOINT_FORMAT,
+from cohesive_rheology.dem.builtin import kernels as K
+from cohesive_rheology.dem.builtin import (
     DEMBlowUpError,
     DEMState,
     RunInterrupted,
-    _load_checkpoint,
     advance,
     kernel_params,
     make_state,
     run_builtin,
 )
+from cohesive_rheology.dem.builtin.checkpoint import CHECKPOINT_FORMAT, load_checkpoint
 from cohesive_rheology.dem.scene import Scene
 
 #: small version of the crashing scene (Hookean, mu = 0.1, no cohesion, gamma_hat = 0.1)
@@ -74,10 +73,10 @@ def checkpoints(tmp_path_factory):
 
 def test_legacy_checkpoint_sf_is_migrated(checkpoints):
     ck, legacy, _ = checkpoints
-    state, rows, _ = _load_checkpoint(legacy, SCENE)
+    state, rows, _ = load_checkpoint(legacy, SCENE)
     assert state.sf.shape == (6,)  # old code: shape (5,), run_steps then writes sf[5]
     assert state.sf[5] == state.steps  # the step counter of the sub-sampling phase
-    current, _, _ = _load_checkpoint(ck, SCENE)
+    current, _, _ = load_checkpoint(ck, SCENE)
     np.testing.assert_array_equal(state.sf, current.sf)
     assert rows
 
@@ -170,8 +169,8 @@ def test_one_list_checkpoint_of_a_vdw_scene_is_split_at_load(tmp_path):
         run_builtin(sc, checkpoint=ck, checkpoint_every=1e9, _interrupt_at_strain=0.2, **RUN)
     old = tmp_path / "old.npz"
     _one_list_copy(ck, old)
-    cur, _, _ = _load_checkpoint(ck, sc)
-    st, rows, _ = _load_checkpoint(old, sc)
+    cur, _, _ = load_checkpoint(ck, sc)
+    st, rows, _ = load_checkpoint(old, sc)
     assert rows and cur.n_far > 0 and st.n_far > 0
     prm = kernel_params(sc)
     out = []
@@ -293,8 +292,8 @@ BOUNDSCHECKED = textwrap.dedent(
     assert config.BOUNDSCHECK, "bounds checking is not on"
     sys.path.insert(0, sys.argv[2])
     from test_dem_regression import SCENE, RUN, _legacy_copy
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem.engine import (DEMBlowUpError, RunInterrupted, run_builtin,
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.builtin import (DEMBlowUpError, RunInterrupted, run_builtin,
                                               make_state, kernel_params)
     d = Path(sys.argv[1])
     ck = d / "run.npz"

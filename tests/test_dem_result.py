@@ -168,7 +168,7 @@ def test_short_correlated_series_flagged_not_converged():
     # the result must say so (converged False) rather than report a confident, too small error
     flags = [block_average(ar1(250, 0.95, s)).converged for s in range(20)]
     assert sum(flags) <= 2
-    from cohesive_rheology.dem.result import integrated_time
+    from cohesive_rheology.dem.statistics import integrated_time
 
     taus = [integrated_time(ar1(2**14, 0.9, s)) for s in range(4)]
     assert np.mean(taus) == pytest.approx((1 + 0.9) / (1 - 0.9), rel=0.15)

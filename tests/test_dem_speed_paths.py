@@ -20,8 +20,8 @@ import pytest
 from numba import njit
 
 from cohesive_rheology.dem import Scene
-from cohesive_rheology.dem import _kernels as K
-from cohesive_rheology.dem.engine import DEMState, advance, kernel_params, prepare
+from cohesive_rheology.dem.builtin import kernels as K
+from cohesive_rheology.dem.builtin import DEMState, advance, kernel_params, prepare
 
 
 @njit(error_model="numpy", fastmath={"contract"})

@@ -18,8 +18,7 @@ import pytest
 from scipy.signal import lfilter
 
 from cohesive_rheology.dem import Scene, run
-from cohesive_rheology.dem.result import (
-    _kww_var_of_means,
+from cohesive_rheology.dem.stationarity import (
     _pair_sums,
     check_due,
     choose_window,
@@ -27,6 +26,7 @@ from cohesive_rheology.dem.result import (
     mser_truncation,
     stop_check,
 )
+from cohesive_rheology.dem.statistics import kww_var_of_means
 
 
 def ar1(n: int, tau_int: float, rng: np.random.Generator) -> np.ndarray:
@@ -65,7 +65,7 @@ def test_pair_sums_give_the_exact_covariance_of_two_segment_means():
     assert _pair_sums(corr, np.array([m]), n)[0] == pytest.approx(
         sum(rho[abs(i - j)] for i in range(m) for j in range(m)), rel=1e-10)
     assert _pair_sums(corr, np.array([m]), n)[0] == pytest.approx(
-        m**2 * _kww_var_of_means(*corr[:2], np.array([m]), n, corr[2])[0], rel=1e-12)
+        m**2 * kww_var_of_means(*corr[:2], np.array([m]), n, corr[2])[0], rel=1e-12)
 
 
 @pytest.mark.parametrize("n, tau, max_rate", [(300, 20.0, 0.012), (1000, 10.0, 0.012)])
@@ -295,7 +295,7 @@ def test_dem_fixed_transient_is_unchanged_by_the_test():
 
 # ----------------------------------------------------------------------------- LAMMPS driver
 def _lammps_ok() -> bool:
-    from cohesive_rheology.dem import _lammps_lib as lib
+    from cohesive_rheology.dem.lammps import lib
 
     try:
         lib.load_lammps()
@@ -377,7 +377,7 @@ def test_false_alarm_rate_of_short_windows_is_near_nominal():
     (fitted correlation time 3-6 samples against 15, compressed beta ~ 2), not large drifts
     (|delta| 1.3-2.7 exact sd).  Now nu = max(n_eff / (2 DRIFT_ERR_LOGVAR), 4): 0.5 % in
     data/dem_transient.json; here 1 of 300, at most 2 allowed (2x nominal plus 1.3 binomial sd)."""
-    from cohesive_rheology.dem.result import DRIFT_ERR_LOGVAR
+    from cohesive_rheology.dem.stationarity import DRIFT_ERR_LOGVAR
 
     n, tau = 240, 30.0
     rng = np.random.default_rng(240)

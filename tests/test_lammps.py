@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from cohesive_rheology.dem import Scene, ShearResult, run
-from cohesive_rheology.dem import _lammps_lib as lib
-from cohesive_rheology.dem._lammps_driver import _cwd
+from cohesive_rheology.dem.lammps import lib
+from cohesive_rheology.dem.lammps.driver import _cwd
 
 lammps_ok = True
 try:
@@ -42,8 +42,8 @@ def lammps_instance():
 def lammps_few(scene: Scene, pos, vel, omega=None, L: float = 8.0, steps: int = 0, tmp_path=None):
     """Particles in a periodic cube of edge L with the deck's pair commands; returns the lammps
     instance after ``run steps`` (the caller closes it)."""
-    from cohesive_rheology.dem._lammps_deck import TABLE_FILE
-    from cohesive_rheology.dem._lammps_table import make_vdw_table
+    from cohesive_rheology.dem.lammps.deck import TABLE_FILE
+    from cohesive_rheology.dem.lammps.table import make_vdw_table
 
     table = None
     if scene.cohesion == "vdw" and scene.bond > 0:
@@ -56,7 +56,7 @@ def lammps_few(scene: Scene, pos, vel, omega=None, L: float = 8.0, steps: int = 
 
 
 def _setup_few(lmp, scene, pos, vel, omega, L, steps, table):
-    from cohesive_rheology.dem._lammps_deck import pair_commands
+    from cohesive_rheology.dem.lammps.deck import pair_commands
 
     lmp.commands_string(
         f"""
@@ -135,7 +135,7 @@ def test_wheel_libraries_found_without_environment():
     assert info["lammps_version"] >= 20240000 and info["lammps_mpi"]
     code = (
         "import os; os.environ.pop('LD_LIBRARY_PATH', None);"
-        "from cohesive_rheology.dem._lammps_lib import load_lammps; load_lammps(); print('ok')"
+        "from cohesive_rheology.dem.lammps.lib import load_lammps; load_lammps(); print('ok')"
     )
     env = {k: v for k, v in lib.lammps_env().items() if k != "LD_LIBRARY_PATH"}
     out = subprocess.run(
@@ -146,7 +146,7 @@ def test_wheel_libraries_found_without_environment():
 
 # ---------------------------------------------------------------------------- translation
 def test_pair_coefficients_are_the_scene_values():
-    from cohesive_rheology.dem._lammps_deck import pair_commands
+    from cohesive_rheology.dem.lammps.deck import pair_commands
 
     for contact, style in (("hookean", "gran/hooke/history"), ("hertz", "gran/hertz/history")):
         sc = Scene(contact=contact, gamma_hat=1e-3, mu=0.3, **BIG)
@@ -176,7 +176,7 @@ def test_pair_coefficients_are_the_scene_values():
 
 def test_vdw_table_accuracy_against_eq3():
     # the issue: force error below 1e-3 relative, in particular near s_min where Eq. (3) is steep
-    from cohesive_rheology.dem._lammps_table import make_vdw_table, vdw_force
+    from cohesive_rheology.dem.lammps.table import make_vdw_table, vdw_force
 
     for kw in (
         dict(contact="hookean", bond=5e-4),
@@ -208,8 +208,8 @@ def test_vdw_table_accuracy_against_eq3():
 @needs_lammps
 def test_vdw_table_as_lammps_reads_it(tmp_path, monkeypatch):
     # LAMMPS's own pair_write of the two overlaid tables against Eq. (3)
-    from cohesive_rheology.dem._lammps_deck import TABLE_FILE
-    from cohesive_rheology.dem._lammps_table import make_vdw_table, vdw_force
+    from cohesive_rheology.dem.lammps.deck import TABLE_FILE
+    from cohesive_rheology.dem.lammps.table import make_vdw_table, vdw_force
 
     sc = Scene(cohesion="vdw", bond=5e-4, gamma_hat=1e-3, **BIG)
     tab = make_vdw_table(sc)
@@ -242,7 +242,7 @@ def test_vdw_table_as_lammps_reads_it(tmp_path, monkeypatch):
 
 # ------------------------------------------------------------------ same state, same forces
 def _packing(scene):
-    from cohesive_rheology.dem.engine import prepare
+    from cohesive_rheology.dem.builtin import prepare
 
     return np.array(prepare(scene).pos)
 
@@ -262,11 +262,11 @@ def test_forces_and_stress_match_builtin_on_same_configuration(kw, tmp_path, mon
     # history): per-particle forces and the stress tensor of Eq. (5) from LAMMPS's deck and from
     # the built-in engine.  The dashpot sees the affine relative velocity gdot dz e_x, including
     # the Lees-Edwards jump for pairs across the boundary, in both.
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem._lammps_deck import DECK_FILE
-    from cohesive_rheology.dem.engine import kernel_params, make_state
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.lammps.deck import DECK_FILE
+    from cohesive_rheology.dem.builtin import kernel_params, make_state
     from cohesive_rheology.dem.lammps import write_deck
-    from cohesive_rheology.dem.observables import stress_from_accumulator
+    from cohesive_rheology.dem.builtin.observables import stress_from_accumulator
 
     sc = Scene(phi=0.64, gamma_hat=0.05, n_particles=250, seed=4, **kw)
     pos = _packing(sc)
@@ -311,7 +311,7 @@ def test_forces_and_stress_match_builtin_on_same_configuration(kw, tmp_path, mon
     f_l = np.array(
         [[float(x) for x in ln.split()[1:]] for ln in dump.strip().splitlines()[: sc.n_particles]]
     )
-    from cohesive_rheology.dem._lammps_driver import read_timeseries
+    from cohesive_rheology.dem.lammps.driver import read_timeseries
 
     p_l = read_timeseries(tmp_path / "timeseries.dat")[0, 1:7]
     tol = 1e-3 if sc.cohesion == "vdw" else 1e-9  # vdW: the table's 5e-4
@@ -348,8 +348,8 @@ def test_lammps_binary_collision_restitution_0p7(tmp_path):
 def test_oblique_collision_matches_builtin(contact, tmp_path):
     # tangential spring, Coulomb limit and spin (Eq. (2)): an oblique frictional impact ends with
     # the same velocities and spins in both engines (small dt: both integrators converge).
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem.engine import advance, kernel_params, make_state
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.builtin import advance, kernel_params, make_state
 
     sc = Scene(contact=contact, gamma_hat=1e-3, mu=0.3, dt_fraction=1 / 400, **BIG)
     v_l, w_l, pos, vel, steps = lammps_collision(sc, 0.05, b=0.6, tmp_path=tmp_path)
@@ -365,7 +365,7 @@ def test_vdw_and_rognon_static_forces_in_lammps(tmp_path):
     # Eq. (3): two particles at rest with s < s_min feel the saturated attraction ~ Bo* k d.
     # Eq. (4): at rest the total normal force is k delta - sqrt(4 k N_A delta), -N_A at
     # delta = N_A / k (Hookean).
-    from cohesive_rheology.dem._lammps_table import vdw_force
+    from cohesive_rheology.dem.lammps.table import vdw_force
 
     sc = Scene(cohesion="vdw", bond=1e-3, gamma_hat=1e-3, **BIG)
     for r in (1.0 + 0.5 * sc.s_min, 1.0 + 3 * sc.s_min, 1.1):

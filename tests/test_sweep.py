@@ -244,7 +244,7 @@ gamma_hat = 2e-2
 def test_lammps_engine_end_to_end(tmp_path):
     """A TOML sweep with engine = "lammps": one tiny scene run by LAMMPS, its CSV row with
     provenance engine = lammps, and a rerun that skips it (the tiny run of test_lammps.py)."""
-    from cohesive_rheology.dem import _lammps_lib as lib
+    from cohesive_rheology.dem.lammps import lib
 
     try:
         lib.load_lammps()

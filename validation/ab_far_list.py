@@ -35,9 +35,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from cohesive_rheology.dem import Scene  # noqa: E402
-from cohesive_rheology.dem import _kernels as KB  # noqa: E402
-from cohesive_rheology.dem.engine import (  # noqa: E402
-    OVERLAP_LIMIT,
+from cohesive_rheology.dem.builtin import kernels as KB  # noqa: E402
+from cohesive_rheology.dem.builtin.loop import OVERLAP_LIMIT  # noqa: E402
+from cohesive_rheology.dem.builtin import (  # noqa: E402
     DEMState,
     advance,
     kernel_params,

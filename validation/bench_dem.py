@@ -107,8 +107,8 @@ def _write(path: Path, rows: list[dict]) -> None:
 def _copy_state(sc, src):
     """A copy of the state ``src`` (positions, velocities, spins, spring history, LE offset)
     for ``sc``, with the pair list rebuilt for ``sc``'s interaction range and forces computed."""
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem.engine import DEMState, kernel_params
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.builtin import DEMState, kernel_params
 
     a = dict(src.arrays())
     scal = np.array(a["scalars"], float)
@@ -129,7 +129,7 @@ def _pair_loop(state, prm, dt, update_hist=True, do_acc=False, nl=None, fl=None)
     them) on the frozen ``state``'s near and far lists, or on the near list
     ``nl = (nl_start, nl_j, hist)`` and the far list ``fl = (fl_start, fl_j)``; forces and
     torques go to throw-away arrays."""
-    from cohesive_rheology.dem import _kernels as K
+    from cohesive_rheology.dem.builtin import kernels as K
 
     start, nl_j, hist = (state.nl_start, state.nl_j, state.hist) if nl is None else nl
     fstart, fl_j = (state.fl_start, state.fl_j) if fl is None else fl
@@ -152,9 +152,9 @@ def _pair_loop(state, prm, dt, update_hist=True, do_acc=False, nl=None, fl=None)
 def _builtin_steps_rate(sc, make, steps: int, repeats: int) -> tuple[float, float]:
     """Best-of particle-steps per CPU second of the built-in time loop (``advance``) over
     ``steps`` steps from the state ``make()`` returns, and the coordination number at the end."""
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem import observables as obs
-    from cohesive_rheology.dem.engine import advance, kernel_params
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.builtin import observables as obs
+    from cohesive_rheology.dem.builtin import advance, kernel_params
 
     prm = kernel_params(sc)
     best = 0.0
@@ -180,7 +180,7 @@ def same_configuration(sc_vdw, sc_none, pos0, st_sheared, steps: int, repeats: i
       benchmark's shear steps: positions, velocities, spins, springs and LE offset).
     """
     from cohesive_rheology.dem import run
-    from cohesive_rheology.dem.engine import make_state
+    from cohesive_rheology.dem.builtin import make_state
 
     out = {}
     on0, z_on0 = _builtin_steps_rate(sc_vdw, lambda: make_state(sc_vdw, pos0), steps, repeats)
@@ -214,7 +214,7 @@ def same_configuration(sc_vdw, sc_none, pos0, st_sheared, steps: int, repeats: i
 def _force_loop_on_off(sc_vdw, sc_none, st) -> dict:
     """Force loop alone on the frozen configuration ``st`` (vdW scene): vdW on with its pair
     list, vdW off on the same list (the force arithmetic) and off with the contact-only list."""
-    from cohesive_rheology.dem.engine import kernel_params
+    from cohesive_rheology.dem.builtin import kernel_params
 
     def t_forces(state, prm, reps=200):
         """CPU time of the pair loop alone (as the time loop runs it), best of 5."""
@@ -240,8 +240,8 @@ def _force_loop_on_off(sc_vdw, sc_none, st) -> dict:
 
 def reference(steps: int, repeats: int = 2, samecfg_steps: int = 200) -> list[dict]:
     from cohesive_rheology.dem import Scene, run
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem.engine import advance, kernel_params, prepare
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.builtin import advance, kernel_params, prepare
 
     rows = []
     load0 = os.getloadavg()
@@ -384,9 +384,10 @@ def profile(steps: int) -> list[dict]:
     from numba import njit
 
     from cohesive_rheology.dem import Scene
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem import observables as obs
-    from cohesive_rheology.dem.engine import DEMState, advance, kernel_params, prepare
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.builtin import DEMState, advance, kernel_params, prepare
+    from cohesive_rheology.dem.builtin import observables as obs
+    from cohesive_rheology.dem.builtin.layout import COH_NONE
 
     @njit(cache=True, error_model="numpy", fastmath={"contract"})
     def traverse(pos, nl_start, nl_j, L, offset, rc2, d2):
@@ -460,7 +461,7 @@ def profile(steps: int) -> list[dict]:
             return _pair_loop(st, p, sc.dt, upd, do_acc)
 
         prm_off = prm.copy()
-        prm_off[K.P_COH] = K.COH_NONE
+        prm_off[K.P_COH] = COH_NONE
         rc2 = sc.r_cut**2
         d2 = sc.diameter**2
         _, nin_n, nc = traverse(st.pos, st.nl_start, st.nl_j, st.L, st.sf[1], rc2, d2)
@@ -592,8 +593,8 @@ def _tiled(base_pos: np.ndarray, base_L: float, k: int) -> np.ndarray:
 
 def scaling(n_values: list[int], steps: int, ranks_list: list[int], repeats: int = 2) -> list[dict]:
     from cohesive_rheology.dem import Scene, run
-    from cohesive_rheology.dem import _kernels as K
-    from cohesive_rheology.dem.engine import advance, kernel_params, make_state, prepare
+    from cohesive_rheology.dem.builtin import kernels as K
+    from cohesive_rheology.dem.builtin import advance, kernel_params, make_state, prepare
 
     prov = _provenance()
     base = {}

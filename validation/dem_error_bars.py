@@ -21,8 +21,8 @@ float32) are kept in ``data/dem_error_bars_series.npz`` (the cache: a
 killed run resumes with the replicas not yet done; the replica in flight resumes from its
 engine checkpoint in ``--workdir``), so that any estimator can be re-applied to the same data.
 Three estimators are compared on the same series: ``as_run`` (the errors the engine reported
-when the replica ran, stored next to the series), ``v0`` (the previous estimator of commit
-681b999, kept here as :func:`block_average_v0`) and ``new`` (the installed
+when the replica ran, stored next to the series), ``v0`` (the blocking plateau alone,
+:func:`cohesive_rheology.dem.statistics.blocking_plateau_sem`) and ``new`` (the installed
 :func:`cohesive_rheology.dem.result.result_from_samples`).  Seeds below 100 are the set the
 estimator was diagnosed on, seeds 101-124 an independent check, ``both`` pools them; the
 ``long`` run set (strain 12, averages over the last 10) shows errors of ~30-correlation-time
@@ -54,7 +54,8 @@ from pathlib import Path
 import numpy as np
 
 from cohesive_rheology.dem import Scene, run
-from cohesive_rheology.dem.result import integrated_time, result_from_samples
+from cohesive_rheology.dem.result import result_from_samples
+from cohesive_rheology.dem.statistics import blocking_plateau_sem
 from cohesive_rheology.provenance import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,53 +169,6 @@ def simulate(state: str, runset: str, seed: int, workdir: Path) -> dict:
 
 
 # ------------------------------------------------------------------------------ estimators
-def block_average_v0(x: np.ndarray) -> float:
-    """The standard error as reported before this validation (commit 681b999 of
-    ``cohesive_rheology/dem/result.py``): Flyvbjerg-Petersen blocking of the last ``2**d``
-    samples, Jonsson's level choice with a plateau check, the larger of that and Sokal's
-    windowed estimate.  Kept here only to compare old and new on the same series."""
-    from scipy.stats import chi2
-
-    x = np.asarray(x, dtype=float).ravel()
-    n0 = x.size
-    if n0 < 4:
-        return float(x.std(ddof=1) / math.sqrt(n0)) if n0 > 1 else math.nan
-    d = int(math.floor(math.log2(n0)))
-    n = 2**d
-    y = x[n0 - n:].copy()
-    s2, gam, nk = np.zeros(d), np.zeros(d), np.zeros(d)
-    for k in range(d):
-        m = y.size
-        nk[k] = m
-        dev = y - y.mean()
-        s2[k] = dev @ dev / m
-        gam[k] = (dev[:-1] @ dev[1:]) / m if m > 1 else 0.0
-        y = 0.5 * (y[0::2] + y[1::2])
-    var0 = float(x.var(ddof=1))
-    if var0 == 0.0:
-        return 0.0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        terms = nk * (gam / np.where(s2 > 0, s2, np.inf)) ** 2
-    m_stat = np.cumsum(terms[::-1])[::-1]
-    q = chi2.ppf(0.99, np.arange(1, d + 1))
-    level = next((k for k in range(d) if m_stat[k] < q[k]), -1)
-    sem_levels = np.sqrt(s2 / np.maximum(nk - 1, 1))
-    usable = nk >= 8
-    converged = 0 <= level < d and bool(usable[level])
-    if converged:
-        for k in range(level + 1, d):
-            if not usable[k]:
-                break
-            if sem_levels[k] > sem_levels[level] + 2.0 * sem_levels[k] / math.sqrt(2 * (nk[k] - 1)):
-                converged = False
-                break
-    if not converged:
-        cand = np.where(usable, sem_levels, -np.inf)
-        level = int(np.argmax(cand)) if usable.any() else 0
-    sem = float(sem_levels[level] * math.sqrt(n / n0))
-    return max(sem, math.sqrt(var0 * integrated_time(x) / n0))
-
-
 def window_series(rec: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Strain, p and tau of the averaging window of a replica (as result_from_samples)."""
     s = rec["strain"]
@@ -230,9 +184,9 @@ def replica_estimates(rec: dict) -> dict[str, dict[str, tuple[float, float]]]:
     _, p, tau = window_series(rec)
     r = tau.mean() / p.mean()
     lin = (tau - r * p) / p.mean()
-    out = {"v0": {"pressure": (p.mean(), block_average_v0(p)),
-                  "shear_stress": (tau.mean(), block_average_v0(tau)),
-                  "stress_ratio": (r, block_average_v0(lin))}}
+    out = {"v0": {"pressure": (p.mean(), blocking_plateau_sem(p)),
+                  "shear_stress": (tau.mean(), blocking_plateau_sem(tau)),
+                  "stress_ratio": (r, blocking_plateau_sem(lin))}}
     scene = Scene.from_dict(rec["scene"])
     res = result_from_samples(scene, {"strain": rec["strain"], "stress": rec["stress"]},
                               average_strain=rec.get("average_strain", 2.0),

@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from cohesive_rheology.dem import Scene, run
-from cohesive_rheology.dem.result import HOMOGENEITY_PHI_TOL, HOMOGENEITY_VELOCITY_TOL, code_version
+from cohesive_rheology.dem.result import HOMOGENEITY_PHI_TOL, HOMOGENEITY_VELOCITY_TOL
+from cohesive_rheology.provenance import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "dem_homogeneity.csv"

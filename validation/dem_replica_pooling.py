@@ -393,17 +393,17 @@ def analyse_new_state(state: str, cache: dict[str, dict]) -> dict | None:
 
 def _v0_errors(strain: np.ndarray, six: np.ndarray, window: float) -> dict[str, tuple]:
     """(mean, error) of p, tau and eta of the last ``window`` strain with the estimator the
-    campaign's runs used (before commit b433889: ``dem_error_bars.block_average_v0``)."""
-    from dem_error_bars import block_average_v0  # validation/ is on sys.path (v0_states)
+    campaign's runs used (the blocking plateau alone, ``blocking_plateau_sem``)."""
+    from cohesive_rheology.dem.statistics import blocking_plateau_sem
 
     sel = strain >= strain[-1] - window - 1e-12
     p = six[sel, :3].mean(axis=1)
     tau = -six[sel, 4]
     r = tau.mean() / p.mean()
     lin = (tau - r * p) / p.mean()
-    return {"pressure": (p.mean(), block_average_v0(p)),
-            "shear_stress": (tau.mean(), block_average_v0(tau)),
-            "stress_ratio": (r, block_average_v0(lin))}
+    return {"pressure": (p.mean(), blocking_plateau_sem(p)),
+            "shear_stress": (tau.mean(), blocking_plateau_sem(tau)),
+            "stress_ratio": (r, blocking_plateau_sem(lin))}
 
 
 def v0_states(cache: dict[str, dict]) -> dict[str, dict]:

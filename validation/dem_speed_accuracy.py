@@ -52,7 +52,7 @@ from pathlib import Path
 import numpy as np
 
 from cohesive_rheology.dem import Scene, run
-from cohesive_rheology.dem.engine import DEMBlowUpError
+from cohesive_rheology.dem.builtin import DEMBlowUpError
 from cohesive_rheology.provenance import code_version, result_from_samples
 
 ROOT = Path(__file__).resolve().parents[1]

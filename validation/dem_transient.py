@@ -5,12 +5,12 @@ validation (``validation/dem_error_bars.py``) found a slow transient at the iner
 (phi = 0.55, gamma_hat = 1e-2, mu = 0.1, Hookean, N = 500): the ensemble p falls by 3.8 +- 1.8 %
 from strain 2-4 to strain 10-12, which a fixed 2-strain transient does not remove.  This script
 
-1. **synthetic**: the false-alarm rate of :func:`cohesive_rheology.dem.result.drift_test` on
+1. **synthetic**: the false-alarm rate of :func:`cohesive_rheology.dem.stationarity.drift_test` on
    stationary AR(1) series 4-200 correlation times long (many seeds) and on a damped
    oscillation (AR(2), ``rho ~ r^t cos(omega t / T)``, omega 1 and 2: the second correlation
    structure, not used to set the test's constants), the scatter of its fitted error against
    the exact sd of the difference (``n_eff_var_ln_err = n_eff Var(ln(err / exact))``, which
-   sets :data:`~cohesive_rheology.dem.result.DRIFT_ERR_LOGVAR`), its detection rate on an
+   sets :data:`~cohesive_rheology.dem.stationarity.DRIFT_ERR_LOGVAR`), its detection rate on an
    exponential decay, and where the MSER-5 rule truncates it against the minimum-MSE point;
    the results of the test with its earlier degrees of freedom (``nu = n_eff - 1``) are kept
    as ``synthetic_before_dof_change``;
@@ -19,9 +19,9 @@ from strain 2-4 to strain 10-12, which a fixed 2-strain transient does not remov
    per state; nothing is rerun) with the fixed transient, and emulates ``run(scene, strain=4,
    average_strain=2, transient="auto", max_strain=12)`` on the 24 long series: the auto run
    samples exactly like the long run (same trajectory, same ``sample_every``, since both have a
-   strain limit of 12), checks its stop rule (:func:`~cohesive_rheology.dem.result.stop_check`)
+   strain limit of 12), checks its stop rule (:func:`~cohesive_rheology.dem.stationarity.stop_check`)
    at the first sample past strain 4 and then on the engine's schedule
-   (:func:`~cohesive_rheology.dem.result.check_due`), and stops on the first stationary
+   (:func:`~cohesive_rheology.dem.stationarity.check_due`), and stops on the first stationary
    window; the result is :func:`~cohesive_rheology.dem.result.result_from_samples` with
    ``transient="auto"`` of the series up to there.  The fixed runs are the same series cut at
    strain 4.  Compared: how often the test fires, the mean p against the late ensemble value
@@ -53,7 +53,8 @@ from scipy.optimize import brentq
 from scipy.signal import lfilter
 
 from cohesive_rheology.dem import Scene
-from cohesive_rheology.dem.result import (
+from cohesive_rheology.dem.result import result_from_samples
+from cohesive_rheology.dem.stationarity import (
     DRIFT_ALPHA,
     DRIFT_ERR_LOGVAR,
     DRIFT_FIRST,
@@ -62,11 +63,10 @@ from cohesive_rheology.dem.result import (
     MSER_BATCH,
     check_due,
     choose_window,
-    code_version,
     drift_test,
-    result_from_samples,
     stop_check,
 )
+from cohesive_rheology.provenance import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))

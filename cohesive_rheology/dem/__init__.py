@@ -6,8 +6,11 @@
 >>> res.pressure, res.pressure_err, res.stress_ratio, res.homogeneous       # doctest: +SKIP
 
 Two engines share :class:`Scene` and :class:`ShearResult`: the built-in numba engine
-(``engine="builtin"``, :mod:`cohesive_rheology.dem.engine`) and LAMMPS
+(``engine="builtin"``, :mod:`cohesive_rheology.dem.builtin`) and LAMMPS
 (``engine="lammps"``, :mod:`cohesive_rheology.dem.lammps`, needs the ``lammps`` extra).
+Their results are assembled and averaged alike: :mod:`.result` (:class:`ShearResult`),
+:mod:`.statistics` (block averages), :mod:`.stationarity` (drift test, window, stop rule),
+:mod:`.replicas` (pooling independent runs).
 """
 
 from __future__ import annotations
@@ -15,10 +18,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .result import (BlockAverage, ShearResult, block_average, choose_window, drift_test, ratio_average,
-                     result_from_samples)
 from .replicas import PooledResult, pool_replicas
+from .result import ShearResult, result_from_samples
 from .scene import Scene, check_run_lengths
+from .stationarity import choose_window, drift_test
+from .statistics import BlockAverage, block_average, ratio_average
 
 __all__ = [
     "Scene",
@@ -90,17 +94,29 @@ def run(
         is the minimum; when the window drifts (Geweke test, ``ShearResult.stationary``) its
         start moves to the MSER truncation point, and the run goes on past ``strain``, up to
         ``max_strain``, until the window is stationary (see
-        :func:`cohesive_rheology.dem.result.choose_window`).  Either way every result reports
+        :func:`cohesive_rheology.dem.stationarity.choose_window`).  Either way every result reports
         the test (``stationary``, ``drift_pressure``, ``drift_pressure_z``, ...).
     **kw
         Engine-specific options, passed through: builtin ``skin`` (Verlet skin, d),
         ``sample_every`` (steps per sample), ``acc_every`` (stress accumulated every n-th step),
-        ``n_samples_target`` (see :func:`cohesive_rheology.dem.engine.run_builtin`); LAMMPS
+        ``n_samples_target`` (see :func:`cohesive_rheology.dem.builtin.run_builtin`); LAMMPS
         see :func:`cohesive_rheology.dem.lammps.run_lammps`.
 
     Returns
     -------
     ShearResult
+
+    Examples
+    --------
+    A tiny run (100 particles, 0.1 strain: about 300 steps):
+
+    >>> from cohesive_rheology.dem import Scene, run
+    >>> res = run(Scene(phi=0.55, gamma_hat=1e-2, n_particles=100, seed=1), strain=0.1,
+    ...           average_strain=0.05, progress=False)
+    >>> res.engine, res.steps, res.n_samples
+    ('builtin', 310, 6)
+    >>> bool(res.pressure > 0 and 0 < res.stress_ratio < 1)
+    True
     """
     strain, average_strain = check_run_lengths(scene, strain, average_strain)
     if engine not in ENGINES:
@@ -110,7 +126,7 @@ def run(
     if max_strain is not None and max_strain < strain:
         raise ValueError(f"max_strain must be >= strain={strain}, got {max_strain}")
     if engine == "lammps":
-        from .lammps import run_lammps
+        from .lammps.backend import run_lammps
 
         return run_lammps(
             scene,
@@ -123,7 +139,7 @@ def run(
             transient=transient,
             **kw,
         )
-    from .engine import run_builtin
+    from .builtin.loop import run_builtin
 
     return run_builtin(
         scene,

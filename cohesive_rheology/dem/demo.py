@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .result import ShearResult, code_version
+from ..provenance import code_version
+from .result import ShearResult
 from .scene import Scene
 
 __all__ = ["run_demo", "DEMO_PHI", "DEMO_BOND", "DEMO_MU"]

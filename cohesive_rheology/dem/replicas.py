@@ -1,6 +1,6 @@
 """Pooling independent replicas (packings) of one DEM state point.
 
-The blocking error of one run (:func:`cohesive_rheology.dem.result.block_average`) measures
+The blocking error of one run (:func:`cohesive_rheology.dem.statistics.block_average`) measures
 the time fluctuations that run sees.  It cannot see how much its *packing* differs from other
 packings of the same state: at N = 500 in the quasistatic state (phi = 0.64, gamma_hat = 1e-3,
 Hookean, mu = 0.1) two different seeds differ by an extra ~1 % (p) and ~1.7 % (tau) that no
@@ -146,6 +146,13 @@ def pool_values(name: str, values: Sequence[float], errors: Sequence[float] | No
     Returns
     -------
     PooledQuantity
+
+    Examples
+    --------
+    >>> from cohesive_rheology.dem.replicas import pool_values
+    >>> q = pool_values("pressure", [1.00, 1.02, 0.98, 1.01], [0.01, 0.01, 0.01, 0.01])
+    >>> round(q.mean, 4), q.n_replicas
+    (1.0025, 4)
     """
     from scipy.stats import t as student_t
 
@@ -338,11 +345,16 @@ def pool_replicas(results: Sequence[ShearResult], *, on_bad: str = "raise") -> P
 
     Examples
     --------
-    >>> from cohesive_rheology.dem import Scene, run                        # doctest: +SKIP
-    >>> base = Scene(phi=0.64, gamma_hat=1e-3, n_particles=500)             # doctest: +SKIP
-    >>> runs = [run(base.replace(seed=s), strain=12, average_strain=10) for s in range(4)]
-    >>> pooled = pool_replicas(runs)                                        # doctest: +SKIP
-    >>> pooled.pressure.mean, pooled.pressure.sem, pooled.pressure.ci95     # doctest: +SKIP
+    Four replicas of a tiny scene (in production: ``strain=12, average_strain=10`` of a few
+    hundred particles or more):
+
+    >>> from cohesive_rheology.dem import Scene, pool_replicas, run
+    >>> base = Scene(phi=0.55, gamma_hat=1e-2, n_particles=100)
+    >>> runs = [run(base.replace(seed=s), strain=0.1, average_strain=0.05, progress=False)
+    ...         for s in range(1, 5)]
+    >>> pooled = pool_replicas(runs)
+    >>> pooled.seeds, pooled.n_replicas, pooled.pressure.n_replicas
+    ((1, 2, 3, 4), 4, 4)
     """
     if on_bad not in ("raise", "exclude"):
         raise ValueError(f"on_bad must be 'raise' or 'exclude', got {on_bad!r}")

@@ -77,6 +77,13 @@ class Scene:
     -----
     All derived quantities (box size, mass, damping, ``t_c``, ``dt``, Hamaker constant,
     ``N_A``) are properties computed from these inputs, in scaled units.
+
+    Examples
+    --------
+    >>> from cohesive_rheology.dem import Scene
+    >>> sc = Scene(phi=0.6, gamma_hat=1e-3, n_particles=2000, seed=1)
+    >>> round(sc.box_length, 3), round(sc.shear_rate, 6), sc.replace(seed=2).seed
+    (12.04, 0.001, 2)
     """
 
     phi: float
@@ -321,6 +328,12 @@ def check_run_lengths(scene: "Scene", strain: float, average_strain: float) -> t
     ValueError
         ``scene`` is not a :class:`Scene`, ``strain <= 0``, or ``average_strain`` outside
         ``(0, strain]``.
+
+    Examples
+    --------
+    >>> from cohesive_rheology.dem import Scene, check_run_lengths
+    >>> check_run_lengths(Scene(phi=0.6, gamma_hat=1e-3), 4, 2)
+    (4.0, 2.0)
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be a cohesive_rheology.dem.Scene, got {type(scene).__name__}")

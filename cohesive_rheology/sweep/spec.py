@@ -16,7 +16,7 @@ from typing import Any, Mapping, Sequence
 
 from ..checks import check_int
 from ..dem import ENGINES, Scene
-from ..dem.result import TRANSIENT_MODES
+from ..dem.stationarity import TRANSIENT_MODES
 
 __all__ = ["SweepPoint", "Sweep", "grid", "replicate", "load_sweep", "RUN_KEYS"]
 

@@ -1,20 +1,19 @@
 """Measurements of the built-in engine: stress Eq. (5), coordination numbers, profiles.
 
-Each function reads the engine state (:class:`cohesive_rheology.dem.engine.DEMState`) and
+Each function reads the engine state (:class:`.state.DEMState`) and
 returns plain numbers or arrays; :func:`sample` assembles one row of the time series that
 :func:`cohesive_rheology.dem.result.result_from_samples` averages.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from . import _kernels as K
-
-if TYPE_CHECKING:  # pragma: no cover
-    from .engine import DEMState
+from . import kernels as K
+from .layout import ACC_CONTACT, ACC_COUNT, ACC_KINETIC, SF_OFFSET
+from .state import DEMState
 
 __all__ = [
     "stress_from_accumulator",
@@ -35,8 +34,8 @@ def stress_from_accumulator(acc: np.ndarray, volume: float) -> np.ndarray:
 
     Parameters
     ----------
-    acc : ndarray, shape (19,)
-        Accumulator filled by :func:`cohesive_rheology.dem._kernels.run_steps`.
+    acc : ndarray, shape (N_ACC,)
+        Accumulator filled by :func:`.kernels.run_steps` (layout :mod:`.layout`).
     volume : float
         Box volume (d^3).
 
@@ -44,16 +43,27 @@ def stress_from_accumulator(acc: np.ndarray, volume: float) -> np.ndarray:
     -------
     ndarray, shape (3, 3)
         Stress in k/d (Hookean) or k (Hertz).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from cohesive_rheology.dem.builtin.layout import ACC_CONTACT, ACC_COUNT, N_ACC
+    >>> from cohesive_rheology.dem.builtin.observables import stress_from_accumulator
+    >>> acc = np.zeros(N_ACC)
+    >>> acc[ACC_CONTACT:ACC_CONTACT + 9] = np.eye(3).ravel() * 6.0    # two steps, volume 3
+    >>> acc[ACC_COUNT] = 2.0
+    >>> stress_from_accumulator(acc, 3.0).diagonal().tolist()
+    [1.0, 1.0, 1.0]
     """
-    nacc = acc[18]
+    nacc = acc[ACC_COUNT]
     if nacc <= 0:
         return np.full((3, 3), np.nan)
-    contact = acc[0:9].reshape(3, 3)
-    kinetic = acc[9:18].reshape(3, 3)
+    contact = acc[ACC_CONTACT:ACC_CONTACT + 9].reshape(3, 3)
+    kinetic = acc[ACC_KINETIC:ACC_KINETIC + 9].reshape(3, 3)
     return (contact + kinetic) / (nacc * volume)
 
 
-def contact_numbers(state: "DEMState") -> dict[str, float]:
+def contact_numbers(state: DEMState) -> dict[str, float]:
     """Z, Z_2, Z_ext, Z_com and the mean overlap at the current configuration.
 
     * ``Z = 2 N_c / N`` with N_c the pairs with overlap > 0 (cohesive pairs that do not touch
@@ -68,7 +78,7 @@ def contact_numbers(state: "DEMState") -> dict[str, float]:
     counts = np.zeros(n, dtype=np.int64)
     # the near list holds every touching pair (no far pair touches between valid list builds)
     nc, n_ext, n_com, sum_ov = K.contact_statistics(
-        state.pos, state.nl_start, state.nl_j, state.L, state.sf[1], state.diam, counts
+        state.pos, state.nl_start, state.nl_j, state.L, state.sf[SF_OFFSET], state.diam, counts
     )
     sel = counts >= 2
     z2 = float(counts[sel].mean()) if sel.any() else 0.0
@@ -82,11 +92,18 @@ def contact_numbers(state: "DEMState") -> dict[str, float]:
 
 
 def n_profile_bins(box_length: float) -> int:
-    """Number of z bins of the profiles: about 2 d wide, at least 4."""
+    """Number of z bins of the profiles: about 2 d wide, at least 4.
+
+    Examples
+    --------
+    >>> from cohesive_rheology.dem.builtin.observables import n_profile_bins
+    >>> n_profile_bins(5.0), n_profile_bins(15.0)
+    (4, 7)
+    """
     return max(4, int(box_length / 2.0))
 
 
-def profiles(state: "DEMState", nbins: int) -> tuple[np.ndarray, np.ndarray]:
+def profiles(state: DEMState, nbins: int) -> tuple[np.ndarray, np.ndarray]:
     """Mean peculiar x-velocity / (gdot L) and volume fraction in ``nbins`` slabs across z.
 
     The peculiar velocity is the velocity minus the imposed linear profile, so a homogeneous
@@ -99,12 +116,12 @@ def profiles(state: "DEMState", nbins: int) -> tuple[np.ndarray, np.ndarray]:
     return (v / g if g > 0 else v), ph
 
 
-def granular_temperature(state: "DEMState") -> float:
+def granular_temperature(state: DEMState) -> float:
     """``T = <|c|^2> / 3`` with c the velocity relative to the streaming profile."""
     return float(np.mean(np.sum(state.vel**2, axis=1)) / 3.0)
 
 
-def sample(state: "DEMState", acc: np.ndarray, nbins: int) -> dict[str, Any]:
+def sample(state: DEMState, acc: np.ndarray, nbins: int) -> dict[str, Any]:
     """One row of the time series: interval-averaged stress plus instantaneous structure."""
     row: dict[str, Any] = {"strain": state.strain, "stress": stress_from_accumulator(acc, state.volume)}
     row.update(contact_numbers(state))

@@ -41,84 +41,43 @@ import math
 import numpy as np
 from numba import njit
 
-# indices into the parameter vector ``prm``
-P_DIAM = 0
-P_KN = 1
-P_KT = 2
-P_GN = 3
-P_MEFF = 4
-P_MU = 5
-P_HERTZ = 6
-P_COH = 7
-P_HAM = 8
-P_SMIN = 9
-P_SMAX = 10
-P_NA = 11
-P_MASS = 12
-P_INERTIA = 13
-P_DRAG = 14
-N_PRM = 15
-
-COH_NONE = 0
-COH_VDW = 1
-COH_ROGNON = 2
-
-# run_steps status codes
-OK = 0
-#: the near list (``nl_j``/``hist`` and the build arrays ``nb_j``/``nb_hist``) is full
-NEED_CAPACITY = 1
-OVERLAP_BLOWUP = 2
-VELOCITY_BLOWUP = 3
-#: a position is not finite or lies outside [0, L]^3 (the particle index is returned instead of
-#: a capacity); no cell index is computed from it
-BAD_POSITION = 4
-#: the far list (``fl_j`` and the build array ``nbf_j``) is full
-NEED_FAR_CAPACITY = 5
-
-# float state ``sf`` of run_steps: [time, LE offset, time of last build, max speed,
-# max displacement since build, step counter]
-N_SF = 6
-
-# accumulator layout: [0:9] contact virial sum(r_ij F_ij) (row-major), [9:18] kinetic sum(m c c),
-# [18] number of accumulated steps
-N_ACC = 19
-
-
-def make_params(
-    diam: float,
-    k_n: float,
-    k_t: float,
-    gamma_n: float,
-    m_eff: float,
-    mu: float,
-    hertz: bool,
-    cohesion: int,
-    hamaker: float,
-    s_min: float,
-    s_max: float,
-    n_a: float,
-    mass: float,
-    inertia: float,
-    drag: float = 0.0,
-) -> np.ndarray:
-    """Pack the contact-law constants into the parameter vector the kernels read."""
-    prm = np.zeros(N_PRM)
-    prm[P_DIAM] = diam
-    prm[P_KN] = k_n
-    prm[P_KT] = k_t
-    prm[P_GN] = gamma_n
-    prm[P_MEFF] = m_eff
-    prm[P_MU] = mu
-    prm[P_HERTZ] = 1.0 if hertz else 0.0
-    prm[P_COH] = float(cohesion)
-    prm[P_HAM] = hamaker
-    prm[P_SMIN] = s_min
-    prm[P_SMAX] = s_max
-    prm[P_NA] = n_a
-    prm[P_MASS] = mass
-    prm[P_INERTIA] = inertia
-    prm[P_DRAG] = drag
-    return prm
+from .layout import (
+    ACC_CONTACT,
+    ACC_COUNT,
+    ACC_KINETIC,
+    BAD_POSITION,
+    COH_ROGNON,
+    COH_VDW,
+    N_ACC,
+    N_SF,
+    NEED_CAPACITY,
+    N_PRM,
+    NEED_FAR_CAPACITY,
+    OK,
+    OVERLAP_BLOWUP,
+    P_COH,
+    P_DIAM,
+    P_DRAG,
+    P_GN,
+    P_HAM,
+    P_HERTZ,
+    P_INERTIA,
+    P_KN,
+    P_KT,
+    P_MASS,
+    P_MEFF,
+    P_MU,
+    P_NA,
+    P_SMAX,
+    P_SMIN,
+    SF_LAST_BUILD,
+    SF_MAX_DISP,
+    SF_OFFSET,
+    SF_STEP,
+    SF_TIME,
+    SF_VMAX,
+    VELOCITY_BLOWUP,
+)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -415,7 +374,8 @@ def compute_forces(
     overlap delta.
 
     ``update_hist``: advance the tangential springs by ``v_t dt`` (a time step) or only read
-    them (a measurement).  ``do_acc``: add the contact virial ``sum r_ij F_ij`` to ``acc[0:9]``.
+    them (a measurement).  ``do_acc``: add the contact virial ``sum r_ij F_ij`` to the
+    ``ACC_CONTACT`` block of ``acc``.
     ``force`` and ``torque`` are overwritten.  Raises ``ValueError`` if the arrays are
     inconsistent (see :func:`_check_pair_arrays`).
     """
@@ -593,16 +553,17 @@ def _vdw_block(fb, nv, ham, d, s_min, s_max):
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _add_virial(acc, s00, s01, s02, s10, s11, s12, s20, s21, s22):
-    """Add the nine virial sums of a pair loop to ``acc[0:9]`` (row-major r_a F_b)."""
-    acc[0] += s00
-    acc[1] += s01
-    acc[2] += s02
-    acc[3] += s10
-    acc[4] += s11
-    acc[5] += s12
-    acc[6] += s20
-    acc[7] += s21
-    acc[8] += s22
+    """Add the nine virial sums of a pair loop to the ``ACC_CONTACT`` block of ``acc``
+    (row-major r_a F_b)."""
+    acc[ACC_CONTACT + 0] += s00
+    acc[ACC_CONTACT + 1] += s01
+    acc[ACC_CONTACT + 2] += s02
+    acc[ACC_CONTACT + 3] += s10
+    acc[ACC_CONTACT + 4] += s11
+    acc[ACC_CONTACT + 5] += s12
+    acc[ACC_CONTACT + 6] += s20
+    acc[ACC_CONTACT + 7] += s21
+    acc[ACC_CONTACT + 8] += s22
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -826,8 +787,7 @@ def _far_forces(pos, fl_j, fpi, mf, L, offset, ham, d, s_min, s_max, force, do_a
     which are returned (:func:`_vdw_scatter`).  The list is taken in chunks of :data:`BLOCK`
     pairs (``fpi``: the row of every far pair): a branch-free scan (minimum image, r^2)
     compacts the pairs inside ``d + s_max`` into the vdW block, :func:`_vdw_block` evaluates
-    it (SIMD), the forces are scattered.  (A row-by-row loop with i's force in registers was
-    as fast alone and slower within the time loop; docs/dem.md, Speed.)"""
+    it (SIMD), the forces are scattered (the alternatives timed: docs/dem.md, Speed)."""
     rc2 = (d + s_max) * (d + s_max)
     for k0 in range(0, mf, BLOCK):
         nq = min(BLOCK, mf - k0)
@@ -881,7 +841,7 @@ def run_steps(
         ``nb_j``/``nb_hist`` to ``needed_capacity`` and call again; the state is consistent
         and no pair was dropped), NEED_FAR_CAPACITY (the same for ``fl_j`` and ``nbf_j``),
         OVERLAP_BLOWUP, VELOCITY_BLOWUP (a speed above
-        ``vel_limit`` or not finite: ``sf[3]`` is then ``inf``) or BAD_POSITION (a position
+        ``vel_limit`` or not finite: ``sf[SF_VMAX]`` is then ``inf``) or BAD_POSITION (a position
         not finite or outside the box at a list build; ``needed_capacity`` is then the
         particle's index).
 
@@ -924,23 +884,24 @@ def run_steps(
         damp = 1.0 / (1.0 + drag * half_dt)
     rebuilds = 0
     max_delta = 0.0
-    vmax = sf[3]
+    vmax = sf[SF_VMAX]
     fb, ib = pair_scratch()
     pi = np.empty(min(nl_j.shape[0], hist.shape[0]), np.int64)  # row of every near pair
     pair_rows(nl_start, n, pi)
     fpi = np.empty(fl_j.shape[0], np.int64)  # row of every far pair
     pair_rows(fl_start, n, fpi)
     for step in range(n_steps):
-        # ---- list validity over the coming step (sf[4]: max |disp| after the last drift).
+        # ---- list validity over the coming step (sf[SF_MAX_DISP]: max |disp| after the
+        # last drift).
         # Rebuilt before any step after which 2 D + |gdot| r_list t_since could exceed the
         # skin: no pair outside the lists comes within r_list - skin = r_cut, and no far
         # pair (farther than r_near = d + skin at the build) reaches contact before the next
         # build (the proof is in build_neighbor_list).
-        tsb = sf[0] - sf[2] + dt
-        worst = 2.0 * (sf[4] + 1.5 * vmax * dt) + abs(gdot) * r_list * tsb
+        tsb = sf[SF_TIME] - sf[SF_LAST_BUILD] + dt
+        worst = 2.0 * (sf[SF_MAX_DISP] + 1.5 * vmax * dt) + abs(gdot) * r_list * tsb
         if worst > skin:
             m, mf = build_neighbor_list(
-                pos, L, sf[1], r_list, r_near, ncell, head, nxt, stamp,
+                pos, L, sf[SF_OFFSET], r_list, r_near, ncell, head, nxt, stamp,
                 nl_start, nl_j, hist, nb_start, nb_j, nb_hist, nbf_start, nbf_j,
             )
             if m < 0:
@@ -965,14 +926,14 @@ def run_steps(
                 disp[i, 2] = 0.0
             pair_rows(nl_start, n, pi)
             pair_rows(fl_start, n, fpi)
-            sf[2] = sf[0]
-            sf[4] = 0.0
+            sf[SF_LAST_BUILD] = sf[SF_TIME]
+            sf[SF_MAX_DISP] = 0.0
             rebuilds += 1
         # ---- first half kick, drift (affine streaming + peculiar), LE shift, wrap; one pass
-        off = sf[1] + gdot * L * dt
+        off = sf[SF_OFFSET] + gdot * L * dt
         off -= L * math.floor(off / L)
-        sf[1] = off
-        sf[0] += dt
+        sf[SF_OFFSET] = off
+        sf[SF_TIME] += dt
         vmax2 = 0.0
         md2 = 0.0
         for i in range(n):
@@ -1032,13 +993,13 @@ def run_steps(
             pos[i, 1] = y
             pos[i, 2] = z
         vmax = math.sqrt(vmax2)
-        sf[3] = vmax
-        sf[4] = math.sqrt(md2)
+        sf[SF_VMAX] = vmax
+        sf[SF_MAX_DISP] = math.sqrt(md2)
         if not (vmax < vel_limit):
             return VELOCITY_BLOWUP, step, rebuilds, 0, max_delta
         # ---- forces at the new positions (stresses accumulated every acc_every-th step)
-        do_acc = int(sf[5]) % acc_every == 0
-        sf[5] += 1.0
+        do_acc = int(sf[SF_STEP]) % acc_every == 0
+        sf[SF_STEP] += 1.0
         md = _pair_forces(
             pos, vel, omega, nl_start, nl_j, hist, fl_start, fl_j, L, off, gdot, prm, dt, True,
             force, torque, acc, do_acc, fb, ib, pi, fpi,
@@ -1079,16 +1040,16 @@ def run_steps(
             k11 += cy * cy
             k12 += cy * cz
             k22 += cz * cz
-        acc[9] += mass * k00
-        acc[10] += mass * k01
-        acc[11] += mass * k02
-        acc[12] += mass * k01
-        acc[13] += mass * k11
-        acc[14] += mass * k12
-        acc[15] += mass * k02
-        acc[16] += mass * k12
-        acc[17] += mass * k22
-        acc[18] += 1.0
+        acc[ACC_KINETIC + 0] += mass * k00
+        acc[ACC_KINETIC + 1] += mass * k01
+        acc[ACC_KINETIC + 2] += mass * k02
+        acc[ACC_KINETIC + 3] += mass * k01
+        acc[ACC_KINETIC + 4] += mass * k11
+        acc[ACC_KINETIC + 5] += mass * k12
+        acc[ACC_KINETIC + 6] += mass * k02
+        acc[ACC_KINETIC + 7] += mass * k12
+        acc[ACC_KINETIC + 8] += mass * k22
+        acc[ACC_COUNT] += 1.0
     return OK, n_steps, rebuilds, 0, max_delta
 
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .scene import Scene
+from ..scene import Scene
 
 __all__ = ["TablePiece", "VdwTable", "vdw_force", "vdw_energy", "make_vdw_table", "R_INNER"]
 
@@ -226,7 +226,7 @@ def make_vdw_table(scene: Scene, rel_tol: float = 5e-4, r_inner: float | None = 
     scene : Scene
         ``cohesion="vdw"`` with ``bond > 0``.
     rel_tol : float
-        Largest allowed relative force error (default 5e-4; the issue asks for 1e-3).
+        Largest allowed relative force error (default 5e-4).
     r_inner : float, optional
         Inner bound of the tables (units of d; default :data:`R_INNER` of the contact model);
         overlaps beyond ``d - r_inner`` stop LAMMPS.

@@ -1,13 +1,13 @@
-"""LAMMPS backend: the same :class:`Scene` in, the same :class:`ShearResult` out.
+"""Running a scene with LAMMPS: the same :class:`Scene` in, the same :class:`ShearResult` out.
 
 ``cohesive_rheology.dem.run(scene, strain, average_strain, engine="lammps", ranks=n)`` calls
 :func:`run_lammps`, which
 
-1. prepares the packing (by default the built-in engine's :func:`~.engine.prepare`: random
-   sequential addition, frictionless compression to phi; written as a LAMMPS data file, so both
+1. prepares the packing (by default the built-in engine's
+   :func:`~cohesive_rheology.dem.builtin.prepare`: random sequential addition, frictionless compression to phi; written as a LAMMPS data file, so both
    engines start from the identical configuration), or inside LAMMPS (``preparation="lammps"``);
 2. writes a self-contained LAMMPS input deck ``in.lammps`` (plus ``packing.data`` and, for vdW,
-   ``vdw.table``) into ``workdir`` (see :mod:`._lammps_deck` for the translation of Eqs. (1)-(5));
+   ``vdw.table``) into ``workdir`` (see :mod:`.deck` for the translation of Eqs. (1)-(5));
 3. runs it through the LAMMPS Python module from the PyPI wheel, in this process for
    ``ranks=1`` or under ``mpiexec -n ranks`` of the ``mpich`` wheel for ``ranks > 1``;
 4. reads the time series the deck wrote (stress tensor of Eq. (5), Z, Z_2, overlaps,
@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from ._lammps_deck import (
+from .deck import (
     DATA_FILE,
     DECK_FILE,
     PROFILE_FILE,
@@ -44,7 +44,7 @@ from ._lammps_deck import (
     build_deck,
     write_data_file,
 )
-from ._lammps_driver import (
+from .driver import (
     CONFIG_FILE,
     STATUS_FILE,
     LammpsRunError,
@@ -52,7 +52,7 @@ from ._lammps_driver import (
     read_profiles,
     read_timeseries,
 )
-from ._lammps_lib import (
+from .lib import (
     INSTALL_HINT,
     LammpsMissingError,
     lammps_env,
@@ -60,8 +60,10 @@ from ._lammps_lib import (
     load_lammps,
     mpiexec_path,
 )
-from .result import TRANSIENT_MODES, ShearResult, code_version, result_from_samples
-from .scene import Scene, check_run_lengths
+from ...provenance import code_version
+from ..result import ShearResult, result_from_samples
+from ..scene import Scene, check_run_lengths
+from ..stationarity import TRANSIENT_MODES
 
 __all__ = [
     "run_lammps",
@@ -82,7 +84,7 @@ def _sample_every(scene: Scene) -> int:
 
 def _packing(scene: Scene) -> np.ndarray:
     """Positions of the built-in engine's preparation for ``scene`` (same seed, same packing)."""
-    from .engine import prepare
+    from ..builtin import prepare
 
     st = prepare(scene)
     return np.array(st.pos, dtype=float)
@@ -134,7 +136,7 @@ def write_deck(
         ``deck`` (path), ``sample_every``, ``n_bins``, ``prep_wall`` (seconds of the built-in
         preparation), and for vdW ``table_rel_err`` and ``table_points``.
     """
-    from .observables import n_profile_bins
+    from ..builtin.observables import n_profile_bins
 
     if preparation not in PREPARATIONS:
         raise ValueError(f"preparation must be one of {PREPARATIONS}, got {preparation!r}")
@@ -151,7 +153,7 @@ def write_deck(
     nb = n_profile_bins(scene.box_length) if n_bins is None else int(n_bins)
     table = None
     if scene.cohesion == "vdw" and scene.bond > 0:
-        from ._lammps_table import make_vdw_table
+        from .table import make_vdw_table
 
         table = make_vdw_table(scene, rel_tol=vdw_rel_tol)
         table.write(workdir / TABLE_FILE)
@@ -376,7 +378,7 @@ def read_lammps_run(scene: Scene, workdir: str | Path, *, average_strain: float,
     average_strain : float
         Strain at the end of the run over which to average (> 0).
     transient : {"fixed", "auto"}
-        Window rule (:func:`cohesive_rheology.dem.result.choose_window`).
+        Window rule (:func:`cohesive_rheology.dem.stationarity.choose_window`).
 
     Notes
     -----
@@ -441,7 +443,7 @@ def _drive_mpi(
         str(ranks),
         sys.executable,
         "-m",
-        "cohesive_rheology.dem._lammps_driver",
+        "cohesive_rheology.dem.lammps.driver",
         str(workdir / CONFIG_FILE),
     ]
     env = lammps_env()

@@ -1,7 +1,7 @@
 """Run a written LAMMPS deck through the LAMMPS Python module, in chunks, on one or more ranks.
 
 Used in-process for ``ranks=1`` and as ``mpiexec -n N python -m
-cohesive_rheology.dem._lammps_driver <workdir>/driver.json`` for ``ranks > 1`` (every rank runs
+cohesive_rheology.dem.lammps.driver <workdir>/driver.json`` for ``ranks > 1`` (every rank runs
 this same code on ``MPI_COMM_WORLD``; no mpi4py needed).
 
 The deck (``in.lammps``) is executed with ``-var shear_steps 0``: it prepares the packing, sets
@@ -12,10 +12,10 @@ commands.  After each chunk it
   array of ``compute pair/local dx dz`` (appended to ``fabric.<rank>.dat``; summed over ranks
   afterwards), and
 * with ``target_rel_err`` or ``transient="auto"``, reads the time series that ``fix ave/time``
-  wrote and applies the built-in engine's stop rule (:func:`.result.stop_check`: relative
+  wrote and applies the built-in engine's stop rule (:func:`..stationarity.stop_check`: relative
   standard errors of p and tau below the target, and with ``"auto"`` a stationary window), at
   the first chunk past ``min_steps`` and then on the built-in engine's schedule
-  (:func:`.result.check_due`, every 5-10 % of the samples: the error analysis costs 10-25 ms a
+  (:func:`..stationarity.check_due`, every 5-10 % of the samples: the error analysis costs 10-25 ms a
   call).  All ranks read the same rows of the same file (they wait until it holds the samples
   up to the current step), so they reach the same decision without any communication of their
   own.
@@ -151,8 +151,8 @@ def drive(cfg: dict[str, Any], *, mpi: bool = False) -> dict[str, Any]:
         The status also written to ``status.json`` by rank 0: ``steps``, ``prep_wall``,
         ``shear_wall``, ``stopped_by``, ``checks`` (stop-rule evaluations).
     """
-    from ._lammps_deck import DECK_FILE, TS_COLUMNS, TS_FILE
-    from ._lammps_lib import load_lammps
+    from .deck import DECK_FILE, TS_COLUMNS, TS_FILE
+    from .lib import load_lammps
 
     workdir = Path(cfg["workdir"]).resolve()
     lammps = load_lammps()
@@ -189,7 +189,7 @@ def _shear_loop(
     ts_file: str,
     ts_columns: tuple[str, ...],
 ) -> dict[str, Any]:
-    from .result import check_due, stop_check
+    from ..stationarity import check_due, stop_check
 
     min_steps = int(cfg["min_steps"])
     max_steps = int(cfg["max_steps"])
@@ -300,7 +300,7 @@ def _shear_loop(
 def _main(argv: list[str]) -> int:
     if len(argv) != 2:
         print(
-            "usage: python -m cohesive_rheology.dem._lammps_driver <driver.json>", file=sys.stderr
+            "usage: python -m cohesive_rheology.dem.lammps.driver <driver.json>", file=sys.stderr
         )
         return 2
     cfg = json.loads(Path(argv[1]).read_text())

@@ -15,7 +15,7 @@ Model translation (Sec. II of the paper; scaled units d = rho_s = k_n = 1, ``uni
   ``k_t = (2/7) k_n``; the Coulomb limit ``mu |F_n|`` uses the normal contact force (spring plus
   dashpot), not the cohesive force, as in the paper.
 * Eq. (3) van der Waals: ``pair_style table linear`` overlaid (``hybrid/overlay``), written by
-  :mod:`._lammps_table` with relative force error below 2e-4.
+  :mod:`.table` with relative force error below 2e-4.
 * Eq. (4) Rognon: ``pair_style lepton`` with cutoff ``d`` (acts only in overlap), energy
   ``-(2/3) sqrt(4 k_n N_A) (d - r)^(3/2)`` whose derivative is exactly Eq. (4).
 * Lees-Edwards shear: triclinic periodic box, ``fix deform xz erate gdot remap v`` and
@@ -46,8 +46,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ._lammps_table import VdwTable
-from .scene import Scene
+from .table import VdwTable
+from ..scene import Scene
 
 __all__ = [
     "DeckOptions",
@@ -137,7 +137,7 @@ def pair_commands(
     mu : float, optional
         Friction coefficient to use instead of ``scene.mu`` (0 during preparation).
     table : VdwTable, optional
-        The tabulated Eq. (3) (:func:`._lammps_table.make_vdw_table`); needed with
+        The tabulated Eq. (3) (:func:`.table.make_vdw_table`); needed with
         ``cohesion="vdw"``.  Its file is expected as :data:`TABLE_FILE` in the run directory.
     """
     mu = scene.mu if mu is None else mu
