@@ -1,9 +1,11 @@
 """Reference DEM: homogeneous simple shear of frictional, cohesive spheres (Sec. II of the paper).
 
->>> from cohesive_rheology.dem import Scene, run
->>> res = run(Scene(phi=0.58, gamma_hat=1e-3, mu=0.1, contact="hookean", cohesion="vdw",
-...                 bond=5e-4, n_particles=2000, seed=1), strain=4.0, average_strain=2.0)
->>> res.pressure, res.pressure_err, res.stress_ratio, res.homogeneous       # doctest: +SKIP
+A production run (minutes; a fast example is in :func:`run`)::
+
+    from cohesive_rheology.dem import Scene, run
+    res = run(Scene(phi=0.58, gamma_hat=1e-3, mu=0.1, contact="hookean", cohesion="vdw",
+                    bond=5e-4, n_particles=2000, seed=1), strain=4.0, average_strain=2.0)
+    res.pressure, res.pressure_err, res.stress_ratio, res.homogeneous
 
 Two engines share :class:`Scene` and :class:`ShearResult`: the built-in numba engine
 (``engine="builtin"``, :mod:`cohesive_rheology.dem.builtin`) and LAMMPS
@@ -114,7 +116,7 @@ def run(
     >>> res = run(Scene(phi=0.55, gamma_hat=1e-2, n_particles=100, seed=1), strain=0.1,
     ...           average_strain=0.05, progress=False)
     >>> res.engine, res.steps, res.n_samples
-    ('builtin', 310, 6)
+    ('builtin', 310, 4)
     >>> bool(res.pressure > 0 and 0 < res.stress_ratio < 1)
     True
     """

@@ -89,7 +89,7 @@ def homogeneity(
     >>> phi = np.full((8, 5), 0.6)
     >>> homogeneity(np.zeros((8, 5)), phi, 0.6)
     (True, 0.0, 0.0)
-    >>> band = np.tile([-0.2, -0.1, 0.0, 0.1, 0.2], (8, 1))   # a velocity profile steeper than linear
+    >>> band = np.tile([-0.2, -0.1, 0.0, 0.1, 0.2], (8, 1))   # steeper than the linear profile
     >>> ok, v, _ = homogeneity(band, phi, 0.6)
     >>> ok, round(v, 3)
     (False, 0.141)

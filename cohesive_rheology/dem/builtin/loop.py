@@ -55,29 +55,17 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
     Raises :class:`DEMBlowUpError` on instability.
 
     Examples
-
     --------
-
     >>> import numpy as np
-
     >>> from cohesive_rheology.dem import Scene
-
     >>> from cohesive_rheology.dem.builtin import advance, kernel_params, prepare
-
     >>> from cohesive_rheology.dem.builtin.layout import ACC_COUNT, N_ACC
-
     >>> sc = Scene(phi=0.55, gamma_hat=1e-2, n_particles=100, seed=1)
-
     >>> st = prepare(sc)
-
     >>> acc = np.zeros(N_ACC)
-
     >>> overlap = advance(st, kernel_params(sc), sc.dt, 100, acc, acc_every=4)
-
-    >>> st.steps, acc[ACC_COUNT]
-
+    >>> st.steps, float(acc[ACC_COUNT])     # 100 steps, the stress accumulated every 4th
     (100, 25.0)
-
     """
     state._ensure_scratch()
     s = state.scratch
@@ -103,7 +91,8 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
             s = state.scratch
             continue
         sc = state.scene
-        where = f"at strain {state.strain:.4g} (time {state.sf[SF_TIME]:.4g}, step {state.steps + done})"
+        where = (f"at strain {state.strain:.4g} (time {state.sf[SF_TIME]:.4g}, "
+                 f"step {state.steps + done})")
         if status == BAD_POSITION:
             raise DEMBlowUpError(
                 f"particle {needed} is at {state.pos[needed].tolist()}, not finite or outside the "
@@ -118,7 +107,8 @@ def advance(state: DEMState, prm: np.ndarray, dt: float, n_steps: int, acc: np.n
                 "dt_fraction, the shear rate or the Bond number"
                 + (", or lower hertz_overlap_ref (stiffer Hertz time step)" if sc.contact == "hertz" else "")
             )
-        what = (f"a particle speed exceeded {vel_limit:.3g} (d per unit time)" if math.isfinite(state.sf[SF_VMAX])
+        what = (f"a particle speed exceeded {vel_limit:.3g} (d per unit time)"
+                if math.isfinite(state.sf[SF_VMAX])
                 else "a particle velocity became infinite or NaN")
         raise DEMBlowUpError(
             f"{what} {where}: the integration is "
@@ -138,7 +128,8 @@ def spatial_order(pos: np.ndarray, L: float, ncell: int) -> np.ndarray:
     --------
     >>> import numpy as np
     >>> from cohesive_rheology.dem.builtin import spatial_order
-    >>> spatial_order(np.array([[1.5, 0.5, 0.5], [0.5, 0.5, 0.5], [0.5, 1.5, 0.5]]), 2.0, 2).tolist()
+    >>> pos = np.array([[1.5, 0.5, 0.5], [0.5, 0.5, 0.5], [0.5, 1.5, 0.5]])
+    >>> spatial_order(pos, 2.0, 2).tolist()
     [1, 0, 2]
     """
     c = np.minimum((np.asarray(pos) / (L / ncell)).astype(np.int64), ncell - 1)

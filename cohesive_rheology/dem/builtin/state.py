@@ -50,7 +50,7 @@ def kernel_params(scene: Scene, *, preparation: bool = False) -> np.ndarray:
     >>> from cohesive_rheology.dem.builtin import kernel_params
     >>> from cohesive_rheology.dem.builtin.layout import COH_VDW, P_COH, P_MU
     >>> prm = kernel_params(Scene(phi=0.6, gamma_hat=1e-3, mu=0.3, cohesion="vdw", bond=1e-3))
-    >>> float(prm[P_MU]), prm[P_COH] == COH_VDW
+    >>> float(prm[P_MU]), int(prm[P_COH]) == COH_VDW
     (0.3, True)
     """
     inertia = scene.mass * scene.diameter**2 / 10.0  # solid sphere, 2/5 m R^2
@@ -213,7 +213,8 @@ class DEMState:
         s = self.scratch
         while True:
             m, mf = K.build_neighbor_list(
-                self.pos, self.L, self.sf[SF_OFFSET], self.r_list, self.r_near, self.ncell, s["head"],
+                self.pos, self.L, self.sf[SF_OFFSET], self.r_list, self.r_near, self.ncell,
+                s["head"],
                 s["nxt"], s["stamp"], self.nl_start, self.nl_j, self.hist, s["nb_start"],
                 s["nb_j"], s["nb_hist"], s["nbf_start"], s["nbf_j"],
             )
@@ -221,7 +222,8 @@ class DEMState:
                 i = -1 - m
                 raise DEMBlowUpError(
                     f"particle {i} is at {self.pos[i].tolist()}, not finite or outside the box "
-                    f"[0, {self.L:.6g}]^3, at a neighbour-list build (time {self.sf[SF_TIME]:.4g}): "
+                    f"[0, {self.L:.6g}]^3, at a neighbour-list build "
+                    f"(time {self.sf[SF_TIME]:.4g}): "
                     "the integration broke down; reduce dt_fraction or the shear rate"
                 )
             if m > min(self.nl_j.shape[0], self.hist.shape[0]):
@@ -434,7 +436,7 @@ def make_state(
         st.omega[:] = omega
     acc = np.zeros(N_ACC)
     K.compute_forces(st.pos, st.vel, st.omega, st.nl_start, st.nl_j, st.hist, st.fl_start,
-                     st.fl_j, st.L, st.sf[SF_OFFSET], st.gdot, kernel_params(scene), scene.dt, False,
-                     st.force, st.torque, acc, False)
+                     st.fl_j, st.L, st.sf[SF_OFFSET], st.gdot, kernel_params(scene), scene.dt,
+                     False, st.force, st.torque, acc, False)
     return st
 

@@ -4,8 +4,9 @@
 :func:`run_lammps`, which
 
 1. prepares the packing (by default the built-in engine's
-   :func:`~cohesive_rheology.dem.builtin.prepare`: random sequential addition, frictionless compression to phi; written as a LAMMPS data file, so both
-   engines start from the identical configuration), or inside LAMMPS (``preparation="lammps"``);
+   :func:`~cohesive_rheology.dem.builtin.prepare`: random sequential addition, frictionless
+   compression to phi; written as a LAMMPS data file, so both engines start from the identical
+   configuration), or inside LAMMPS (``preparation="lammps"``);
 2. writes a self-contained LAMMPS input deck ``in.lammps`` (plus ``packing.data`` and, for vdW,
    ``vdw.table``) into ``workdir`` (see :mod:`.deck` for the translation of Eqs. (1)-(5));
 3. runs it through the LAMMPS Python module from the PyPI wheel, in this process for

@@ -12,11 +12,11 @@ commands.  After each chunk it
   array of ``compute pair/local dx dz`` (appended to ``fabric.<rank>.dat``; summed over ranks
   afterwards), and
 * with ``target_rel_err`` or ``transient="auto"``, reads the time series that ``fix ave/time``
-  wrote and applies the built-in engine's stop rule (:func:`..stationarity.stop_check`: relative
-  standard errors of p and tau below the target, and with ``"auto"`` a stationary window), at
-  the first chunk past ``min_steps`` and then on the built-in engine's schedule
-  (:func:`..stationarity.check_due`, every 5-10 % of the samples: the error analysis costs 10-25 ms a
-  call).  All ranks read the same rows of the same file (they wait until it holds the samples
+  wrote and applies the built-in engine's stop rule (:func:`..stationarity.stop_check`:
+  relative standard errors of p and tau below the target, and with ``"auto"`` a stationary
+  window), at the first chunk past ``min_steps`` and then on the built-in engine's schedule
+  (:func:`..stationarity.check_due`, every 5-10 % of the samples: the error analysis costs
+  10-25 ms a call).  All ranks read the same rows of the same file (they wait until it holds the samples
   up to the current step), so they reach the same decision without any communication of their
   own.
 
