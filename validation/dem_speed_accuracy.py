@@ -53,7 +53,8 @@ import numpy as np
 
 from cohesive_rheology.dem import Scene, run
 from cohesive_rheology.dem.builtin import DEMBlowUpError
-from cohesive_rheology.provenance import code_version, result_from_samples
+from cohesive_rheology.dem.result import result_from_samples
+from cohesive_rheology.provenance import code_version
 
 ROOT = Path(__file__).resolve().parents[1]
 SERIES = ROOT / "data" / "dem_speed_accuracy_series.npz"
