@@ -74,7 +74,7 @@ SCENE = ("phi", "gamma_hat", "bond", "mu", "n_particles", "cohesion", "contact",
 def test_nonstationary_points_have_a_stationary_auto_rerun(path):
     """Each point whose fixed-transient window drifted (status nonstationary) was run again with
     transient = "auto" (its own key, in the same CSV) and that run is ok: the campaign loses no
-    state to the drift test (docs/dem.md, "The campaign rerun")."""
+    state to the drift test (docs/validation/dem.md, "The campaign rerun")."""
     df = pd.read_csv(path)
     ns = df[df["status"] == "nonstationary"]
     if not len(ns):

@@ -1,6 +1,7 @@
 """Seed replicas and the seed-to-seed error in the calibration (calibration.replica_errors).
 
-One run's blocking error misses the packing-to-packing part of the scatter (docs/dem.md).  The
+One run's blocking error misses the packing-to-packing part of the scatter
+(docs/validation/dem.md).  The
 calibration pools runs that differ only in the seed (error from their scatter) and adds the
 measured seed-to-seed part to single runs.  These tests pin what is merged, what is refused and
 how the weights change.
@@ -149,8 +150,9 @@ def test_measured_table_is_read_and_looked_up_by_regime():
     reg, sp, _ = cal.seed_scatter(d, BASE)
     assert list(reg) == ["quasistatic"] * 2
     assert sp[0] == pytest.approx(want("current")) and sp[1] == pytest.approx(want("v0"))
-    assert 0.003 < want("current") < 0.03      # ~1 % at N = 500 (docs/dem.md)
-    # the old estimator's errors miss more than the seed part (1.3-1.6x short, docs/dem.md)
+    assert 0.003 < want("current") < 0.03      # ~1 % at N = 500 (docs/validation/dem.md)
+    # the old estimator's errors miss more than the seed part (1.3-1.6x short,
+    # docs/validation/dem.md)
     assert want("v0") > want("current")
     d["error_estimator"] = ["current", "v1"]
     with pytest.raises(ValueError, match="unknown values"):

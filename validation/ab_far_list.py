@@ -1,5 +1,5 @@
-"""A/B of the far pair list (docs/dem.md, Speed): the kernels of a base revision with one pair
-list against the working tree's near + far lists, in one process.
+"""A/B of the far pair list (docs/validation/dem.md, Speed): the kernels of a base revision with one
+pair list against the working tree's near + far lists, in one process.
 
 On the N = 2000 reference states of ``bench_dem.py`` (phi = 0.60, mu = 0.1, gamma_hat = 1e-3,
 Hookean; no cohesion and vdW at Bo* = 5e-4) after 20000 shear steps, both versions' time loops

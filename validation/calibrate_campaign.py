@@ -727,8 +727,8 @@ def main() -> int:
           + "; ".join(f"N = {n}: {free[n].excluded or 'none'}" for n in sizes) + ".", "",
           "## Honest errors: seed replicas and the seed-to-seed part", "",
           "One run's blocking error sees the time fluctuations of its own packing only; "
-          "packings of one state differ by more (`docs/dem.md`, \"Standard errors: are they "
-          "honest?\").  Before the steps, the calibration pools the runs that differ only in "
+          "packings of one state differ by more (`docs/validation/dem.md`, \"Standard errors: are "
+          "they honest?\").  Before the steps, the calibration pools the runs that differ only in "
           "the seed (every Scene field but the seed equal, same engine) into one point with "
           "`dem.replicas.pool_replicas`: the replica mean and, as its error, std(ddof=1)/sqrt(M)"
           " from the scatter; below 8 replicas the larger of that and the model error "

@@ -1,9 +1,9 @@
 """Shear banding in plane shear: mesh dependence of the local model, mesh convergence with the
 gradient term, and the effect of the gamma_hat -> 0 regularisation.
 
-Case (docs/continuum.md): hertz-vdw mu = 0.1 with the Table I value alpha_4 = 0.1 (modified
-set; with the published alpha_4 = 3 the fixed-pressure flow curve is monotone), Bo* = 1e-5,
-imposed load p = 0.68 Bo*, U/H = 2e-4, H = 100 d, half-cosine perturbation 1e-2 of the
+Case (docs/validation/continuum.md): hertz-vdw mu = 0.1 with the Table I value alpha_4 = 0.1
+(modified set; with the published alpha_4 = 3 the fixed-pressure flow curve is monotone),
+Bo* = 1e-5, imposed load p = 0.68 Bo*, U/H = 2e-4, H = 100 d, half-cosine perturbation 1e-2 of the
 homogeneous state, integrated in time (implicit Newton, adaptive dt) until steady and checked
 linearly stable. Regularisation gamma_r = 1e-3 U/H unless stated.
 

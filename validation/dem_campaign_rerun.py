@@ -1,7 +1,8 @@
 """The calibration campaign rerun with the current engine and error estimator: old against new.
 
 Every ``data/dem`` sweep but ``replicas-mu0.1`` first ran before commit b433889, with the
-blocking estimator that is biased low on short series (docs/dem.md, "The old estimator"), and
+blocking estimator that is biased low on short series (docs/validation/dem.md, "The old
+estimator"), and
 with a slower engine (the spring store, cell numbering and list build of 8557b6d-15cc504 and the
 blocked pair loop of f5df3ad came after it; the pair loop alone is x1.4 on frozen states).  On
 2026-12-12 the sweeps were rerun from their TOML files (same scenes, seeds, run lengths and stop

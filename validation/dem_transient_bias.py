@@ -1,6 +1,7 @@
 """Does the slow inertial transient bias the calibration's inertial data?
 
-docs/dem.md ("Transients") shows on 24 replicas at phi 0.55, gamma_hat 1e-2 (N = 500) that the
+docs/validation/dem.md ("Transients") shows on 24 replicas at phi 0.55, gamma_hat 1e-2 (N = 500)
+that the
 ensemble p still falls by about 3 % after strain 2, below what a single run's drift test can
 resolve.  The calibration's inertial runs (``data/dem/inertial-mu0.1.csv``, seed 1) average after
 a 2-strain transient.  This script compares them, state by state, with the same states run after

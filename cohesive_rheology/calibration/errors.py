@@ -21,7 +21,7 @@ The values ``s`` come from :data:`SEED_SCATTER_FILE` (written by :func:`write_se
 from seed replicas), per contact law, cohesion model, regime (the arg-max regime of Eq. 10
 under the reference set, :func:`cohesive_rheology.closures.regime`) and error estimator
 (:data:`ERROR_ESTIMATORS`).  Measured results (how large ``s`` is, how well the pooled errors
-cover) are in ``docs/dem.md`` and ``docs/calibration.md``.
+cover) are in ``docs/validation/dem.md`` and ``docs/calibration.md``.
 """
 
 from __future__ import annotations
@@ -88,8 +88,8 @@ def load_seed_scatter(path: str | Path | None = None):
 #: Error estimators a table row may refer to (column ``errors``): ``current`` -- the blocking
 #: estimator since :data:`cohesive_rheology.provenance.ESTIMATOR_COMMIT` (a model fit of the
 #: blocking curve for short series); ``v0`` -- the one before it, whose errors of
-#: campaign-length runs fall short (``docs/dem.md``).  A dataset column ``error_estimator``
-#: says which made each row's errors
+#: campaign-length runs fall short (``docs/validation/dem.md``).  A dataset column
+#: ``error_estimator`` says which made each row's errors
 #: (:func:`~cohesive_rheology.calibration.with_error_estimators`).
 ERROR_ESTIMATORS = ("current", "v0")
 

@@ -37,7 +37,7 @@ one ``[[grid]]`` / ``[[points]]`` entry, runs every point of it with the seeds `
 ``seed + 1``, ..., ``seed + n - 1`` (``seed`` from the point or ``[scene]``; default 0); in
 Python ``grid(..., replicas=n)`` or :func:`replicate`.  Equivalently a ``seed = [1, 2, 3]`` axis
 of a grid.  One run's blocking error misses the seed-to-seed part of the scatter
-(``docs/dem.md``), so several replicas are the honest error of a point.
+(``docs/validation/dem.md``), so several replicas are the honest error of a point.
 
 :func:`run_sweep` runs the points that the output CSV does not yet hold, on local cores
 (``concurrent.futures.ProcessPoolExecutor``) or on a Dask cluster (``scheduler="tcp://..."``,
