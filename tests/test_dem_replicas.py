@@ -1,7 +1,7 @@
 """Tests of :mod:`cohesive_rheology.dem.replicas` (pooling independent packings).
 
 The pooled error must recover a known between-seed variance (the part a single run's
-blocking error cannot see, ``docs/dem.md`` "Standard errors: are they honest?"), the
+blocking error cannot see, ``docs/validation/dem.md`` "Standard errors: are they honest?"), the
 Student-t intervals must cover at their nominal rate, and mismatched scenes must be refused.
 """
 

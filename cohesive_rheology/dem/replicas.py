@@ -5,8 +5,8 @@ the time fluctuations that run sees.  It cannot see how much its *packing* diffe
 packings of the same state: at N = 500 in the quasistatic state (phi = 0.64, gamma_hat = 1e-3,
 Hookean, mu = 0.1) two different seeds differ by an extra ~1 % (p) and ~1.7 % (tau) that no
 single run shows, so long runs (10 strains averaged) understate the error of the mean by
-1.3-1.5x (``docs/dem.md``, "Standard errors: are they honest?"); at cohesive states (vdW and
-Rognon, Bo* = 1e-3..1e-2, campaign-length runs) the seed-to-seed part is 2.7-5.4 % of p,
+1.3-1.5x (``docs/validation/dem.md``, "Standard errors: are they honest?"); at cohesive states
+(vdW and Rognon, Bo* = 1e-3..1e-2, campaign-length runs) the seed-to-seed part is 2.7-5.4 % of p,
 1.6-2.1x one run's own error at three of the four states, 0.8x on the vdW rate-independent
 plateau (``data/dem_replica_pooling.json``).  The remedy is several independent replicas of the
 same scene, differing only in ``Scene.seed``, and the error from their scatter;

@@ -40,7 +40,7 @@ __all__ = [
 #: quantile of Student's t (``nu = max(n_eff / 6, 4)`` of the reference part) is not
 #: stationary.  0.0027 is the 3-sigma level of a Gaussian (``z_crit`` 3.3 for windows 200
 #: correlation times long, 4.2 for 50, 6.6 for 8-15).  False-alarm rates on stationary series:
-#: docs/dem.md, "Transients" (``validation/dem_transient.py``).
+#: docs/validation/dem.md, "Transients" (``validation/dem_transient.py``).
 DRIFT_ALPHA = 0.0027
 #: Fractions of the window compared by :func:`drift_test` (Geweke 1992: first 10 %, last 50 %).
 DRIFT_FIRST = 0.1
@@ -49,13 +49,13 @@ DRIFT_LAST = 0.5
 DRIFT_DETREND = 2
 #: ``n_eff Var(ln delta_err / sd(delta))`` of :func:`drift_test`'s fitted error: its relative
 #: scatter from window to window, set from stationary AR(1) series 4-200 correlation times long
-#: (``n_eff_var_ln_err`` in ``data/dem_transient.json``; docs/dem.md).  It sets the degrees of
-#: freedom of the test, ``nu = n_eff / (2 DRIFT_ERR_LOGVAR)`` (Satterthwaite:
+#: (``n_eff_var_ln_err`` in ``data/dem_transient.json``; docs/validation/dem.md).  It sets the
+#: degrees of freedom of the test, ``nu = n_eff / (2 DRIFT_ERR_LOGVAR)`` (Satterthwaite:
 #: ``nu = 2 / Var(ln err^2)``).
 DRIFT_ERR_LOGVAR = 3.0
 #: Fewest degrees of freedom of :func:`drift_test` (critical z at most 6.6): the lower tail of
 #: the fitted error, the one that makes false alarms, is taken no heavier than that of
-#: Student's t with 4 degrees of freedom (the measured quantiles are in docs/dem.md).
+#: Student's t with 4 degrees of freedom (the measured quantiles are in docs/validation/dem.md).
 DRIFT_MIN_DOF = 4.0
 #: Batch size (samples) of the MSER truncation rule (MSER-5, White et al. 2000).
 MSER_BATCH = 5
@@ -142,7 +142,7 @@ def drift_test(x: np.ndarray, *, first: float = DRIFT_FIRST, last: float = DRIFT
     :data:`DRIFT_MIN_DOF`: the fitted error scatters from window to window as if estimated
     from ``n_eff / 6`` independent samples.  Windows that the fit reads as long-correlated (a
     large error) get the floor of 4 dof; a drift must then exceed 6.6 of its errors.  False
-    alarms and power on synthetic series: docs/dem.md, "Transients".
+    alarms and power on synthetic series: docs/validation/dem.md, "Transients".
 
     Parameters
     ----------

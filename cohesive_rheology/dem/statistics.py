@@ -56,7 +56,7 @@ class BlockAverage:
         coarser level (with at least 8 blocks) gives a significantly larger error, and the
         series is longer than 50 integrated autocorrelation times.  False means the error
         comes from the correlation model fitted to the blocking curve (``method = "model"``):
-        right on average (docs/dem.md, "Standard errors"), but itself uncertain by about
+        right on average (docs/validation/dem.md, "Standard errors"), but itself uncertain by about
         ``1 / sqrt(n_eff)``; run longer for a firm error.
     method : str
         ``"blocking"`` (plateau of the blocking curve, long series) or ``"model"`` (fit of the
@@ -320,7 +320,7 @@ def block_average(x: np.ndarray, *, oscillating: bool = False) -> BlockAverage:
     * short series: the fit of the expected blocking curve of a stretched/compressed
       exponential correlation (:func:`model_sem`).  Plain blocking is biased low there by
       about ``tau_int (b + 1) / (2 n)`` at a level with ``b`` blocks (the size of that bias in
-      the DEM's 2-strain windows: docs/dem.md, "Standard errors").
+      the DEM's 2-strain windows: docs/validation/dem.md, "Standard errors").
 
     Parameters
     ----------

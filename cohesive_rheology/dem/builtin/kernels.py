@@ -410,7 +410,7 @@ def compute_forces(
 # distances in one scratch array, so no run-time alias checks are needed); the forces,
 # torques, springs and virial are then scattered back.  On the reference scene the force
 # loop is 1.3-1.4x faster than one scalar loop doing all of this pair by pair
-# (docs/dem.md, Speed).
+# (docs/validation/dem.md, Speed).
 
 #: pairs per block of the gather-compute-scatter pair loop (fits the L1 cache)
 BLOCK = 128
@@ -787,7 +787,7 @@ def _far_forces(pos, fl_j, fpi, mf, L, offset, ham, d, s_min, s_max, force, do_a
     which are returned (:func:`_vdw_scatter`).  The list is taken in chunks of :data:`BLOCK`
     pairs (``fpi``: the row of every far pair): a branch-free scan (minimum image, r^2)
     compacts the pairs inside ``d + s_max`` into the vdW block, :func:`_vdw_block` evaluates
-    it (SIMD), the forces are scattered (the alternatives timed: docs/dem.md, Speed)."""
+    it (SIMD), the forces are scattered (the alternatives timed: docs/validation/dem.md, Speed)."""
     rc2 = (d + s_max) * (d + s_max)
     for k0 in range(0, mf, BLOCK):
         nq = min(BLOCK, mf - k0)
