@@ -17,7 +17,8 @@ Hookean campaign: fits through the blend of Eq. (10), two passes, seed-to-seed e
   of the Hookean + vdW campaign (the same contact law at Bo* = 0), base
   ``parameter_set("hookean-rognon", 0.1)``: steps 3 and 4 only (phi_a, alpha_coh1, alpha_coh2),
   the noncohesive constants held at the base set's (Table I, completed by our Hookean fits) as in
-  Sec. VI, which changes only the cohesive constants for this set.  Step 6 of the package fits
+  Sec. VI, which changes only the cohesive constants for this set; regime share >= 0.6 as for
+  Hertz (at 0.8 step 3 keeps two points, phi = 0.52 and 0.54).  Step 6 of the package fits
   Eq. (19), not Rognon's Eq. (26), so alpha_5 and alpha_4 are not fitted here.
 
 Writes ``data/fits/hertz-vdw-mu0.1-N2000.json`` (and ``-share0.8.json``) and
@@ -68,7 +69,7 @@ def fit_rognon():
     base = cr.parameter_set("hookean-rognon", mu=0.1)
     fixed = ("phi_c", "chi", "eps", "alpha_qs", "alpha_int", "alpha_inert")
     fit = cal.calibrate(df, base, dataset=" + ".join(files), on_missing="skip", n_particles=2000,
-                        steps=("cohesive", "critical"), fixed=fixed)
+                        steps=("cohesive", "critical"), fixed=fixed, min_share=0.6)
     return fit, FITS / "hookean-rognon-mu0.1-N2000.json"
 
 
