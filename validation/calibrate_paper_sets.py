@@ -21,19 +21,25 @@ Hookean campaign: fits through the blend of Eq. (10), two passes, seed-to-seed e
   Hertz (at 0.8 step 3 keeps two points, phi = 0.52 and 0.54).  Step 6 of the package fits
   Eq. (19), not Rognon's Eq. (26), so alpha_5 and alpha_4 are not fitted here.
 
-Writes ``data/fits/hertz-vdw-mu0.1-N2000.json`` (and ``-share0.8.json``) and
-``data/fits/hookean-rognon-mu0.1-N2000.json``
+Hertz at mu = 0.3 and 0.5 (``data/dem/hertz-mu0.3-0.5-N2000.csv``, noncohesive): steps 1-2 only,
+chi held at the printed 1.43, share >= 0.6, for phi_c, alpha_inert, eps (printed: 1.21, 1.10) and
+alpha_QS.
+
+Writes ``data/fits/hertz-vdw-mu0.1-N2000.json`` (and ``-share0.8.json``),
+``data/fits/hookean-rognon-mu0.1-N2000.json`` and ``data/fits/hertz-vdw-mu0.3-N2000.json``,
+``-mu0.5-``
 and prints each fit's summary and its comparison table against the printed set (ours +- standard
 error, the paper's value, the difference in combined errors).
 
 Usage::
 
-    python validation/calibrate_paper_sets.py [--only hertz|rognon] [--free-phi-c]
+    python validation/calibrate_paper_sets.py [--only hertz|rognon|hertz-mu] [--free-phi-c]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import glob
 from pathlib import Path
 
@@ -63,6 +69,22 @@ def fit_hertz(free_phi_c: bool = False, min_share: float = 0.6):
     return fit, FITS / f"{name}.json"
 
 
+#: Sec. VI: eps of the Hertz set at mu = 0.3, 0.5 (the only constants printed there besides chi).
+HERTZ_EPS = {0.3: 1.21, 0.5: 1.10}
+
+
+def fit_hertz_mu(mu: float):
+    """Hertz at mu = 0.3 or 0.5 from ``hertz-mu0.3-0.5-N2000``: steps 1-2 only, chi held at the
+    printed 1.43 (Sec. VI gives one chi for all mu); phi_c starts at Table I's Hookean value."""
+    files = ["data/dem/hertz-mu0.3-0.5-N2000.csv"]
+    df = cal.load_dataset([ROOT / f for f in files])
+    base = dataclasses.replace(cr.parameter_set("hertz-vdw", mu=0.1), mu=mu, eps=HERTZ_EPS[mu],
+                               phi_c=cr.parameter_set("hookean-vdw", mu=mu).phi_c)
+    fit = cal.calibrate(df, base, dataset=" + ".join(files), on_missing="skip", n_particles=2000,
+                        steps=("inertial", "quasistatic"), fixed=("chi",), min_share=0.6)
+    return fit, FITS / f"hertz-vdw-mu{mu:g}-N2000.json"
+
+
 def fit_rognon():
     files = ["data/dem/rognon-mu0.1-N2000.csv"] + HOOKEAN_NONCOHESIVE
     df = cal.load_dataset([ROOT / f for f in files])
@@ -75,11 +97,12 @@ def fit_rognon():
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--only", choices=("hertz", "rognon"))
+    ap.add_argument("--only", choices=("hertz", "rognon", "hertz-mu"))
     ap.add_argument("--free-phi-c", action="store_true", help="Hertz: phi_c free in every step")
     args = ap.parse_args()
     runs = (("hertz", lambda: fit_hertz(args.free_phi_c)),
-            ("hertz", lambda: fit_hertz(args.free_phi_c, min_share=0.8)), ("rognon", fit_rognon))
+            ("hertz", lambda: fit_hertz(args.free_phi_c, min_share=0.8)), ("rognon", fit_rognon),
+            ("hertz-mu", lambda: fit_hertz_mu(0.3)), ("hertz-mu", lambda: fit_hertz_mu(0.5)))
     for name, fn in runs:
         if args.only and args.only != name:
             continue

@@ -141,6 +141,12 @@ def main() -> None:
     df = compare()
     df.to_csv(OUT, index=False)
     print(f"wrote {OUT.relative_to(ROOT)} ({len(df)} states)\n")
+    print("| sweep | scenes | ok | CPU s |\n|---|---|---|---|")
+    for f in sorted(glob.glob(str(ROOT / "data/dem/hertz-*-N2000.csv"))
+                    + glob.glob(str(ROOT / "data/dem/rognon-mu0.1-N2000.csv"))):
+        d = pd.read_csv(f)
+        print(f"| `{Path(f).stem}` | {len(d)} | {int((d.status == 'ok').sum())} | {d.cpu_time.sum():.0f} |")
+    print()
     print("Sources: data/dem/<sweep>-mu0.1-N2000.csv, data/dem/replicas-mu0.1.csv, data/dem_vs_lammps.csv\n")
     print("| set | source | phi | gamma_hat | Bo* | e param | DEM p | set p | set / DEM | regime (share) "
           "| DEM p/gamma_hat^2 | Hookean DEM p/gamma_hat^2 | DEM eta | set eta |")
@@ -150,6 +156,18 @@ def main() -> None:
               f"| {r.p_dem:.3e} ± {r.p_dem_err / r.p_dem * 100:.1f} % | {r.p_model:.3e} "
               f"| **{r.ratio:.2f}** ± {r.ratio_err:.2f} | {r.regime} ({r.share:.2f}) "
               f"| {_fmt(r.bagnold_dem)} | {_fmt(r.bagnold_hookean_dem)} | {r.eta_dem:.3f} | {r.eta_model:.3f} |")
+    h = df[(df.set == "hertz-vdw") & (df.bond == 0.0) & (df.restitution == 0.7)
+           & df.source.str.startswith("hertz")]
+    inert = h[(h.regime == "inertial") & (h.share >= 0.76) & (h.phi < 0.614)]
+    a = inert.bagnold_dem * (0.614 - inert.phi) ** 1.43
+    print("\nHertz inertial runs (share >= 0.76): B (0.614 - phi)^1.43 by rate (median, min, max, runs):")
+    for g, grp in a.groupby(inert.gamma_hat):
+        print(f"  gamma_hat = {g:g}: {grp.median():.3f} ({grp.min():.3f}-{grp.max():.3f}, {len(grp)})")
+    crit = h[np.isclose(h.phi, 0.614)].sort_values("gamma_hat")
+    if len(crit) >= 2:
+        slope = np.polyfit(np.log(crit.gamma_hat), np.log(crit.p_dem), 1)[0]
+        print(f"Hertz at phi = 0.614, Bo* = 0: d ln p / d ln gamma_hat = {slope:.3f} over "
+              f"{crit.gamma_hat.min():g}..{crit.gamma_hat.max():g} ({len(crit)} runs)")
     sc_h = Scene(phi=0.55, gamma_hat=1e-3, contact="hertz")
     sc_h16 = Scene(phi=0.55, gamma_hat=1e-3, contact="hertz", restitution=0.16)
     sc_k = Scene(phi=0.55, gamma_hat=1e-3, contact="hookean")
