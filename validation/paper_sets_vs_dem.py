@@ -147,7 +147,8 @@ def main() -> None:
         d = pd.read_csv(f)
         print(f"| `{Path(f).stem}` | {len(d)} | {int((d.status == 'ok').sum())} | {d.cpu_time.sum():.0f} |")
     print()
-    print("Sources: data/dem/<sweep>-mu0.1-N2000.csv, data/dem/replicas-mu0.1.csv, data/dem_vs_lammps.csv\n")
+    print("Sources: `data/dem/<sweep>-mu0.1-N2000.csv`, `data/dem/replicas-mu0.1.csv`, "
+          "`data/dem_vs_lammps.csv`\n")
     print("| set | source | phi | gamma_hat | Bo* | e param | DEM p | set p | set / DEM | regime (share) "
           "| DEM p/gamma_hat^2 | Hookean DEM p/gamma_hat^2 | DEM eta | set eta |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
