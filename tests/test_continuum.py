@@ -14,7 +14,7 @@ from cohesive_rheology.continuum import (  # noqa: E402
     solve_plane_shear, solve_plane_shear_scaled,
 )
 from cohesive_rheology.continuum._local import TabulatedLaw, local_state, tau_at_pressure  # noqa
-from cohesive_rheology.continuum.chute import (  # noqa: E402
+from cohesive_rheology.continuum.chute_reference import (  # noqa: E402
     bagnold_parameter_set, bagnold_velocity, yield_plug_depth,
 )
 

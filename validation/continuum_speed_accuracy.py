@@ -42,7 +42,7 @@ import cohesive_rheology as cr
 from cohesive_rheology.continuum import solve_chute
 from cohesive_rheology.provenance import code_version
 from cohesive_rheology.continuum._local import local_state
-from cohesive_rheology.continuum.chute import bagnold_parameter_set, bagnold_velocity
+from cohesive_rheology.continuum.chute_reference import bagnold_parameter_set, bagnold_velocity
 
 ROOT = Path(__file__).resolve().parents[1]
 KW = dict(theta_deg=24.0, depth=0.04, diameter=1e-3, density=2500.0, stiffness=1e7)

@@ -32,10 +32,8 @@ from ..parameters import ParameterSet
 def _call(fn, *args, **kw):
     """Call a closure on float64 arrays; pads size-1 inputs to size 2 and unpads the result.
 
-    Broadcasts the three state inputs to one contiguous shape first. Work-around: the closures'
-    fast path (uncommitted work in closures.py at the time of writing) raised ``TypeError:
-    return arrays must be of ArrayType`` for scalar / size-1 input and for a scalar broadcast
-    against an array.
+    Broadcasts the three state inputs to one contiguous shape first (the closures' compiled fast
+    path takes contiguous arrays of two or more entries).
     """
     bc = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args[:3]))
     shape = bc[0].shape
@@ -118,9 +116,12 @@ def local_state(p: np.ndarray, gamma: np.ndarray, bond: float, params: Parameter
 
 
 def _p_floor(g, bond, params):
-    """Smallest pressure reachable on the monotone branch of Eq. (10) at rate g."""
-    phi_lo = (params.phi_a + 1e-9) if bond > 0 else 1e-3
-    return _call(closures.pressure, phi_lo, g, bond, params, check=False)
+    """Smallest pressure reachable on the monotone branch of Eq. (10) at rate g: at phi = phi_a
+    with cohesion (where p_coh,1 of Eq. 11 vanishes and the branch ends), at phi = 1e-3 without
+    (times 1 + 1e-9)."""
+    phi_lo = params.phi_a if bond > 0 else 1e-3
+    # relative margin: volume_fraction's inversion needs p a rounding error above the edge
+    return _call(closures.pressure, phi_lo, g, bond, params, check=False) * (1.0 + 1e-9)
 
 
 def _tau_plain(p, g, bond, params):

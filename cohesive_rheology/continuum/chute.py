@@ -18,20 +18,34 @@ where phi(z) = volume_fraction(p(z), gamma_hat) inverts the pressure closure (Eq
 tau_r = eta p is the regularised shear stress of :mod:`._local` with eta from Eqs. (13)-(15),
 (19)/(25). At steady state tau / p = tan(theta) at every depth.
 
-Numerics: cell-centred finite volumes (FiPy ``Grid1D``), u fixed at the base face, zero flux at the
-free surface. Implicit Euler in pseudo-time from rest with a growing step (pseudo-transient
-continuation: the last steps have dt ~ 1e12 / gamma_char, i.e. Newton on the steady equation).
-In each step the stress is linearised with the analytic tangent at fixed pressure,
-tau(g) ~ tau(g^k) + tau'(g^k) (g - g^k): a ``DiffusionTerm`` with coefficient tau' and an explicit
-flux divergence; p and phi are updated between sweeps. Sweeps stop on a relative update below
-``sweep_tol``; a step whose sweeps do not converge is retried with dt / 4; a collapse of dt or no
-steady state by ``max_steps`` raises :class:`ConvergenceError`. The scheme is second order in the
-cell size for smooth profiles; the Bagnold profile has gamma ~ sqrt(H - z), whose singular
-derivative at the surface limits the observed order (see docs/continuum.md).
+Numerics
+--------
+Cell-centred finite volumes (FiPy ``Grid1D``): u at the cell centres, the rate gamma and the
+stress tau at the faces, u fixed at the base face, zero stress at the free surface. Implicit
+Euler in pseudo-time with a growing step (pseudo-transient continuation: the last steps have
+dt ~ 1e12 / gamma_char, i.e. Newton on the steady equation). In each step the stress is
+linearised with the analytic tangent at fixed pressure, tau(g) ~ tau(g^k) + tau'(g^k) (g - g^k):
+a ``DiffusionTerm`` with coefficient tau' and an explicit flux divergence; p and phi are updated
+between sweeps. Sweeps stop on a relative update below ``sweep_tol``; a step whose sweeps do not
+converge is retried with dt / 4.
 
-The semi-analytic reference :func:`chute_quadrature` integrates the same (regularised) model by
-quadrature: at each pressure it solves tau_r(p, gamma) = tan(theta) p for gamma on the branch
-reached from rest, and integrates dz = -dp / (g_hat cos(theta) phi), du = gamma dz.
+Steady state. Summed from the free surface, the discrete balance of the cells is the face
+balance tau_f = tan(theta) p_f. Its residual is measured as the rate correction it calls for,
+max_f |tau_f - tan(theta) p_f| / (k_f gamma_char) with k_f = max(tau', tau / gamma_e) at the
+face: a bound on the velocity error relative to gamma_char H, whose round-off floor does not
+grow with the number of cells (the stress residual does: in a plug tau' ~ tau / gamma_r).
+
+Branch. Where the local law has several roots (stress ratio falling, then rising with the rate
+at fixed p) the solver holds the branch reached from rest at every face (:mod:`._branch`): after
+the march the face rates are set to the smallest root at the face pressure and phi, p are
+iterated to consistency (a fixed point of the face balance, which decouples the faces once phi
+is known). ``info['branch']`` says so and ``info['branch_faces_moved']`` counts the faces the
+march had left on another root.
+
+Reported fields: point values at the cell centres ``z`` (see :class:`ChuteResult`). A problem
+without a steady state raises :class:`NoSteadyStateError`; a failed march
+:class:`ConvergenceError`. The semi-analytic reference is
+:func:`cohesive_rheology.continuum.chute_reference.chute_quadrature`.
 """
 
 from __future__ import annotations
@@ -39,16 +53,18 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
 from .. import closures
 from ..parameters import ParameterSet
-from ._common import ConvergenceError, NoSteadyStateError, Scales, code_version, scales
-from ._local import _call, _p_floor, local_state, tau_at_pressure
+from ._branch import RestBranch, first_root
+from ._common import (ConvergenceError, NoSteadyStateError, Scales, check_integer, code_version,
+                      number, scales)
+from ._local import _call, local_state, tau_at_pressure
 
-__all__ = ["ChuteResult", "solve_chute", "chute_quadrature", "bagnold_velocity",
-           "bagnold_parameter_set", "yield_plug_depth"]
+__all__ = ["ChuteResult", "solve_chute", "chute_setup", "velocity_from_rates"]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -57,18 +73,32 @@ __all__ = ["ChuteResult", "solve_chute", "chute_quadrature", "bagnold_velocity",
 
 @dataclass
 class ChuteResult:
-    """Steady chute profile. Arrays in SI at the cell centres (``z`` from the base, in m).
+    """Steady chute profile: point values at the heights ``z`` (from the base).
 
     Attributes
     ----------
-    z, velocity, phi, pressure, shear_rate : ndarray
-        Height [m], velocity [m/s], volume fraction, pressure [Pa], shear rate [1/s].
+    z : ndarray
+        Heights [m]: the cell centres (FiPy solver) or the output points (quadrature).
+    velocity : ndarray
+        u(z) [m/s]: the integral from the base of the point shear rates.
+    phi : ndarray
+        Volume fraction at z: ``volume_fraction(p(z), gamma_e(z))`` (Eq. 10 inverted).
+    pressure : ndarray
+        Lithostatic pressure at z [Pa]: g cos(theta) times the integral of rho_s phi above z.
+    shear_rate : ndarray
+        du/dz at z [1/s]: the root of tau_r(p(z), gamma) = tan(theta) p(z) on the branch
+        reached from rest (:mod:`._branch`).
     z_hat, u_hat, p_hat, gamma_hat : ndarray
         The same in scaled units.
     surface_velocity : float
-        Velocity at the free surface [m/s].
+        Velocity at the free surface z = H [m/s].
+    scales : Scales
+        SI units of the scaled variables.
     info : dict
-        Parameters, numerics (cells, steps, sweeps, residual, wall time), code version.
+        Inputs, numerics (cells, steps, sweeps, residual, wall time), the branch held, code
+        version.
+    branch : RestBranch or None
+        The local balance on the branch reached from rest (used by :meth:`plug_depth`).
     """
 
     z: np.ndarray
@@ -83,6 +113,7 @@ class ChuteResult:
     surface_velocity: float
     scales: Scales
     info: dict = field(default_factory=dict)
+    branch: RestBranch | None = field(default=None, repr=False, compare=False)
 
     @property
     def depth(self) -> float:
@@ -90,20 +121,29 @@ class ChuteResult:
         return self.info["depth"]
 
     def plug_depth(self, threshold: float = 1e-2) -> float:
-        """Depth [m] of the near-surface plug: the top region where the shear rate is below
-        ``threshold`` times its maximum (0 when the top cell shears)."""
+        """Depth [m] of the near-surface plug: from the free surface down to where the shear
+        rate first reaches ``threshold`` times its largest value (0 when the top point shears).
+
+        The crossing is located in pressure, on the local law (:meth:`RestBranch.crossing`),
+        between the two points of ``z`` that bracket it, and placed in z by linear interpolation
+        of p: second order in the point spacing also where the rate jumps at a fold.
+        """
         g = np.abs(self.gamma_hat)
-        sheared = np.nonzero(g >= threshold * g.max())[0]
+        level = threshold * g.max()
+        sheared = np.nonzero(g >= level)[0]
         if sheared.size == 0:
             return self.depth
         top = sheared[-1]
         if top == g.size - 1:
             return 0.0
-        # interpolate the crossing between the last sheared cell and the next one
-        g0, g1 = g[top], g[top + 1]
-        t = threshold * g.max()
-        frac = (g0 - t) / (g0 - g1) if g0 != g1 else 0.0
-        z_edge = self.z[top] + frac * (self.z[top + 1] - self.z[top])
+        za, zb = self.z_hat[top], self.z_hat[top + 1]
+        pa, pb = self.p_hat[top], self.p_hat[top + 1]
+        if self.branch is not None:
+            ps, _, _ = self.branch.crossing(pb, pa, level, rtol=1e-8)
+            frac = (pa - ps) / (pa - pb)
+        else:
+            frac = (g[top] - level) / (g[top] - g[top + 1])
+        z_edge = (za + frac * (zb - za)) * self.scales.length
         return float(self.depth - z_edge)
 
     def to_frame(self):
@@ -133,104 +173,67 @@ class ChuteResult:
 
 
 # ---------------------------------------------------------------------------------------------
-# input checks and the steady-state existence test
+# inputs, scales and the steady-state existence test
 # ---------------------------------------------------------------------------------------------
 
-def _check_inputs(theta_deg, depth, diameter, gravity, bond, n_cells):
-    th = float(theta_deg)
-    if not (0.0 < th < 90.0):
-        raise ValueError(f"theta_deg must be in (0, 90) degrees, got {theta_deg!r}")
-    h = float(depth)
-    if not (h > 0 and math.isfinite(h)):
-        raise ValueError(f"depth must be a positive finite number in m, got {depth!r}")
-    d = float(diameter)
-    if not (d > 0 and math.isfinite(d)):
-        raise ValueError(f"diameter must be a positive finite number in m, got {diameter!r}")
-    if not h / d >= 2.0:
-        raise ValueError(f"depth / diameter must be >= 2 (a continuum needs several grains), "
-                         f"got {h / float(diameter):g}")
-    g = float(gravity)
-    if not (g > 0 and math.isfinite(g)):
-        raise ValueError(f"gravity must be a positive finite number in m/s^2, got {gravity!r}")
-    b = float(bond)
-    if not (b >= 0 and math.isfinite(b)):
-        raise ValueError(f"bond must be >= 0 (Bo*), got {bond!r}")
-    n = int(n_cells)
-    if n != n_cells or n < 4:
-        raise ValueError(f"n_cells must be an integer >= 4, got {n_cells!r}")
-    return th, h, g, b, n
+def chute_setup(params: ParameterSet, theta_deg, depth, diameter, density, stiffness, bond,
+                gravity, regularization) -> SimpleNamespace:
+    """Check the inputs of a chute problem and derive its scaled numbers.
 
+    Returns a namespace with th (deg), H [m], sc (:class:`Scales`), h = H/d, g_hat, c, s,
+    tan_t, g_char = sqrt(g_hat h), g_reg, g_lo, g_hi (scan range of the rate), p_max (the
+    largest base pressure, phi = PHI_MAX throughout) and branch (:class:`RestBranch`).
 
-def _first_root(p: float, tan_t: float, bond: float, params: ParameterSet, g_reg, g_lo, g_hi,
-                n_scan: int = 160):
-    """Smallest gamma > 0 with tau_r(p, gamma) = tan_t p (the branch reached from rest).
-
-    Returns (gamma, status) with status "ok", "accelerating" (tau_r / p stays below tan_t up to
-    the edge of the model's domain) or "static" (never used: the regularised law always has a
-    root on its steep low-rate branch when the material is below yield).
+    Raises
+    ------
+    TypeError, ValueError
+        A bad input, naming it and its valid range; ``depth`` / ``stiffness`` when the base
+        pressure lies beyond the largest pressure the closure reaches (phi < PHI_MAX).
     """
-    from scipy.optimize import brentq
-
-    gs = np.logspace(math.log10(g_lo), math.log10(g_hi), n_scan)
-    ok = _p_floor(gs, bond, params) < p
-    if not ok[0]:
-        return math.nan, "accelerating"
-    last = np.nonzero(~ok)[0]
-    if last.size:
-        gs = gs[: last[0]]
-    f = tau_at_pressure(p, gs, bond, params, g_reg) - tan_t * p
-    idx = np.nonzero((f[:-1] < 0.0) & (f[1:] >= 0.0))[0]
-    if f[0] >= 0.0:
-        return float(gs[0]), "ok"
-    if idx.size == 0:
-        return math.nan, "accelerating"
-    i = idx[0]
-
-    def F(x):
-        return float(tau_at_pressure(p, x, bond, params, g_reg) - tan_t * p)
-
-    r = brentq(F, gs[i], gs[i + 1], xtol=1e-300, rtol=1e-15, maxiter=200)
-    return r, "ok"
-
-
-def _first_root_vec(p: np.ndarray, tan_t: float, bond: float, params: ParameterSet, g_reg,
-                    g_lo: float, g_hi: float, n_scan: int = 120) -> np.ndarray:
-    """Vectorised :func:`_first_root` (NaN where there is none): scan, then a bracketing solve."""
-    from scipy.optimize import elementwise
-
-    p = np.asarray(p, dtype=float)
-    gs = np.logspace(math.log10(g_lo), math.log10(g_hi), n_scan)
-    P, G = np.meshgrid(p, gs, indexing="ij")
-    ok = _p_floor(G, bond, params) < P
-    ok &= np.cumprod(ok, axis=1).astype(bool)          # up to the first unreachable rate
-    F = np.full(P.shape, np.nan)
-    F[ok] = tau_at_pressure(P[ok], G[ok], bond, params, g_reg) - tan_t * P[ok]
-    up = (F[:, :-1] < 0.0) & (F[:, 1:] >= 0.0)
-    has = up.any(axis=1)
-    i = np.argmax(up, axis=1)
-    out = np.full(p.shape, np.nan)
-    first_pos = F[:, 0] >= 0.0
-    out[first_pos] = gs[0]
-    todo = has & ~first_pos
-    if np.any(todo):
-        pp = p[todo]
-
-        def f(x, pp):
-            return tau_at_pressure(pp, x, bond, params, g_reg) - tan_t * pp
-
-        res = elementwise.find_root(f, (gs[i[todo]], gs[i[todo] + 1]), args=(pp,),
-                                    tolerances=dict(xatol=0.0, xrtol=1e-14))
-        out[todo] = np.where(res.success, res.x, np.nan)
-    return out
+    th = number("theta_deg", theta_deg, lo=0.0, hi=90.0, hi_open=True, unit="degrees")
+    H = number("depth", depth, lo=0.0, unit="m")
+    d = number("diameter", diameter, lo=0.0, unit="m")
+    if not H / d >= 2.0:
+        raise ValueError(f"depth / diameter must be >= 2 (a continuum needs several grains), "
+                         f"got {H / d:g}")
+    grav = number("gravity", gravity, lo=0.0, unit="m/s^2")
+    b = number("bond", bond, lo=0.0, hi=closures.BOND_MAX, lo_open=False, unit="(Bo*)")
+    reg = number("regularization", regularization, lo=0.0, hi=1e-2, allow_none=True,
+                 unit="(fraction of gamma_char = sqrt(g_hat H/d))")
+    sc = scales(params, d, density, stiffness)
+    h = H / sc.length
+    g_hat = grav * sc.density * sc.length / sc.stress
+    c, s = math.cos(math.radians(th)), math.sin(math.radians(th))
+    g_char = math.sqrt(g_hat * h)
+    g_reg = None if reg is None else reg * g_char
+    g_hi = 10.0 * g_char
+    p_max = g_hat * c * closures.PHI_MAX * h
+    reach = float(_call(closures.pressure, closures.PHI_MAX - 1e-9, min(g_hi, 1.0), b, params,
+                        check=False))
+    if not p_max < reach:
+        raise ValueError(
+            f"depth / stiffness: the base pressure p_hat = rho_s g cos(theta) H phi / S = "
+            f"{p_max:.3g} (S = {sc.stress:.3g} Pa, H = {h:.4g} d) lies beyond {reach:.3g}, the "
+            f"largest pressure the closure reaches below phi = {closures.PHI_MAX:.4f}: use a "
+            f"shallower layer (depth) or a stiffer material (stiffness)")
+    if g_hi > closures.GAMMA_HAT_MAX:
+        raise ValueError(f"depth / stiffness: the rate scale sqrt(g_hat H/d) = {g_char:.3g} "
+                         f"exceeds the closures' range (gamma_hat <= {closures.GAMMA_HAT_MAX:g}/10)"
+                         f": use a shallower layer or a stiffer material")
+    g_lo = (g_reg * 1e-3) if g_reg else 1e-12 * g_char
+    return SimpleNamespace(th=th, H=H, sc=sc, h=h, g_hat=g_hat, c=c, s=s, tan_t=s / c,
+                           g_char=g_char, g_reg=g_reg, g_lo=g_lo, g_hi=g_hi, p_max=p_max,
+                           bond=b, regularization=reg,
+                           branch=RestBranch(s / c, b, params, g_reg, g_lo, g_hi))
 
 
-def _existence(params, tan_t, bond, p_max, g_reg, g_hi, theta_deg, g_hat_cos):
+def existence(params, tan_t, bond, p_max, g_reg, g_hi, theta_deg, g_hat_cos):
     """Raise NoSteadyStateError if tan(theta) is out of the admissible range somewhere."""
-    # yield at the base (largest p: smallest cohesive contribution)
     g0 = g_reg if g_reg else 1e-14
     eta_y = float(tau_at_pressure(p_max, np.array([max(g0, 1e-14)]), bond, params, None)[0]
                   ) / p_max
     ge = np.logspace(math.log10(max(g0, 1e-14)), math.log10(g_hi), 200)
+    from ._local import _p_floor
     ok = _p_floor(ge, bond, params) < p_max
     eta_curve = tau_at_pressure(p_max, ge[ok], bond, params, None) / p_max
     if tan_t <= eta_curve.min() and tan_t <= eta_y:
@@ -241,8 +244,8 @@ def _existence(params, tan_t, bond, p_max, g_reg, g_hi, theta_deg, g_hat_cos):
             f"(p_hat = {p_max:.3g}); the layer stays at rest (u = 0)",
             depth_scaled=p_max / g_hat_cos)
     for p in np.geomspace(p_max * 1e-6, p_max, 13):
-        _, status = _first_root(p, tan_t, bond, params, g_reg, max(g0, 1e-14) * 1e-2, g_hi,
-                                n_scan=120)
+        _, status = first_root(p, tan_t, bond, params, g_reg, max(g0, 1e-14) * 1e-2, g_hi,
+                               n_scan=120)
         if status == "accelerating":
             raise NoSteadyStateError(
                 "accelerating", theta_deg,
@@ -252,133 +255,27 @@ def _existence(params, tan_t, bond, p_max, g_reg, g_hi, theta_deg, g_hat_cos):
                 depth_scaled=p / g_hat_cos)
 
 
-# ---------------------------------------------------------------------------------------------
-# reference solutions
-# ---------------------------------------------------------------------------------------------
+def velocity_from_rates(z: np.ndarray, p: np.ndarray, g: np.ndarray,
+                        branch: RestBranch) -> tuple[np.ndarray, list]:
+    """u at the points z (from u(z[0]) = 0): trapezoid rule of the point rates g, with each rate
+    jump (a fold of the local law, :meth:`RestBranch.crossing`) placed where the linearly
+    interpolated pressure p reaches the fold, and the rate taken constant on either side.
 
-def bagnold_parameter_set(params: ParameterSet) -> ParameterSet:
-    """A copy of ``params`` whose pressure is purely inertial and whose stress ratio depends on I
-    only: alpha_int = 1e12 (p_int -> infinity in the harmonic blend of Eq. 10, so p = p_inert to
-    a relative 1e-12 and lower) and alpha_2 = 0 (no softness correction, Eq. 15). For this set the
-    noncohesive chute solution is exactly Bagnold's profile (:func:`bagnold_velocity`)."""
-    import dataclasses
-
-    return dataclasses.replace(params, name=params.name + " (pure inertial test set)",
-                               alpha_int=1e12, alpha_2=0.0)
-
-
-def bagnold_velocity(params: ParameterSet, theta_deg: float, depth_hat: float, g_hat: float,
-                     z_hat: np.ndarray) -> np.ndarray:
-    r"""Exact scaled velocity for a purely inertial, noncohesive closure (Bagnold profile).
-
-    With p = alpha_inert gamma^2 / (phi_c - phi)^chi and eta = eta_hard(I) (Eq. 14),
-    tau/p = tan(theta) fixes I_theta; phi = phi_c - (alpha_inert I^2)^(1/chi) is uniform,
-    p = g_hat cos(theta) phi (H - z), gamma = I sqrt(p), hence
-
-    .. math:: u(z) = \tfrac{2}{3} I_\theta \sqrt{\hat g \cos\theta\, \phi}
-              \left[H^{3/2} - (H - z)^{3/2}\right].
-    """
-    eta_s, a1, i0, b1, phi_c, chi, a_in = params.require(
-        "eta_s", "alpha_1", "I_0", "beta_1", "phi_c", "chi", "alpha_inert")
-    t = math.tan(math.radians(theta_deg))
-    if not eta_s < t < eta_s + a1:
-        raise ValueError(f"tan(theta) = {t:.4g} outside (eta_s, eta_s + alpha_1) = "
-                         f"({eta_s}, {eta_s + a1}): no Bagnold flow")
-    x = (t - eta_s) / (eta_s + a1 - t)           # (I / I_0)^beta_1
-    inert = i0 * x ** (1.0 / b1)
-    phi = phi_c - (a_in * inert ** 2) ** (1.0 / chi)
-    c = math.radians(theta_deg)
-    z = np.asarray(z_hat, dtype=float)
-    return (2.0 / 3.0) * inert * math.sqrt(g_hat * math.cos(c) * phi) * (
-        depth_hat ** 1.5 - np.clip(depth_hat - z, 0.0, None) ** 1.5)
-
-
-def yield_plug_depth(params: ParameterSet, theta_deg: float, g_hat: float, bond: float) -> float:
-    r"""Plug depth (scaled, from the free surface) predicted by the yield criterion.
-
-    In the plug gamma -> 0 and eta -> eta_s + alpha_3 phi Bo*/p (Eqs. 14, 19/25 with W = 1). It
-    yields where that equals tan(theta); with p = g_hat cos(theta) phi delta (phi uniform in the
-    plug) the depth is delta = alpha_3 Bo* / (g_hat cos(theta) (tan(theta) - eta_s)): linear in
-    Bo*. vdW cohesion only.
-    """
-    eta_s, a3 = params.require("eta_s", "alpha_3")
-    c = math.radians(theta_deg)
-    return a3 * bond / (g_hat * math.cos(c) * (math.tan(c) - eta_s))
-
-
-def chute_quadrature(params: ParameterSet, *, theta_deg: float, depth: float, diameter: float,
-                     density: float, stiffness: float, bond: float = 0.0, gravity: float = 9.81,
-                     regularization: float | None = 1e-6, n_out: int = 200,
-                     rtol: float = 1e-11) -> ChuteResult:
-    """Semi-analytic steady chute profile of the same (regularised) model, by quadrature.
-
-    At each pressure solves tau_r(p, gamma) = tan(theta) p for the smallest gamma (the branch
-    reached from rest), then integrates d(depth)/dp = 1 / (g_hat cos(theta) phi(p)) and
-    du/dp = -gamma(p) / (g_hat cos(theta) phi(p)) with ``scipy.integrate.solve_ivp`` (DOP853,
-    ``rtol``) from the free surface (p = 0) down to depth H. Output on ``n_out`` uniform points.
-    Same arguments as :func:`solve_chute`.
-    """
-    from scipy.integrate import solve_ivp
-
-    th, H, grav, bond, _ = _check_inputs(theta_deg, depth, diameter, gravity, bond, 4)
-    sc = scales(params, diameter, density, stiffness)
-    h = H / sc.length
-    g_hat = grav * sc.density * sc.length / sc.stress
-    c, s = math.cos(math.radians(th)), math.sin(math.radians(th))
-    tan_t = s / c
-    g_char = math.sqrt(g_hat * h)
-    g_reg = None if regularization is None else float(regularization) * g_char
-    g_hi = 10.0 * g_char
-    g_lo = (g_reg * 1e-3) if g_reg else 1e-12 * g_char
-    p_max = g_hat * c * closures.PHI_MAX * h
-    _existence(params, tan_t, bond, p_max, g_reg, g_hi, th, g_hat * c)
-
-    def state(p):
-        gam, status = _first_root(p, tan_t, bond, params, g_reg, g_lo, g_hi)
-        if status != "ok":
-            raise NoSteadyStateError("accelerating", th, f"no root of tau = tan(theta) p at "
-                                     f"p_hat = {p:.3g}")
-        ge = gam if g_reg is None else math.hypot(gam, g_reg)
-        phi = float(_call(closures.volume_fraction, p, ge, bond, params, check=False))
-        return gam, phi
-
-    def rhs(p, y):
-        gam, phi = state(p)
-        w = 1.0 / (g_hat * c * phi)
-        return [w, gam * w]
-
-    def hit(p, y):
-        return y[0] - h
-    hit.terminal = True
-
-    p0 = 1e-10 * p_max   # the first 1e-10 of the pressure range: u contribution ~ 1e-15 H
-    y0 = [p0 / (g_hat * c * state(p0)[1]), 0.0]
-    sol = solve_ivp(rhs, (p0, p_max), y0, method="DOP853", rtol=rtol, atol=1e-14 * h,
-                    events=hit, dense_output=True)
-    if sol.status != 1:
-        raise ConvergenceError(f"quadrature did not reach depth H (status {sol.status}: "
-                               f"{sol.message})")
-    p_base = float(sol.t_events[0][0])
-    u_surface_minus_base = float(sol.y_events[0][0][1])   # integral of gamma over the layer
-    # invert depth(p) on the output grid
-    from scipy.optimize import brentq
-    z_hat = (np.arange(n_out) + 0.5) * h / n_out
-    p_out = np.empty(n_out)
-    for i, z in enumerate(z_hat):
-        depth_i = h - z
-        p_out[i] = brentq(lambda p: sol.sol(p)[0] - depth_i, p0, p_base, xtol=1e-300,
-                          rtol=1e-15)
-    q = sol.sol(p_out)
-    u_hat = u_surface_minus_base - q[1]
-    st = [state(p) for p in p_out]
-    gam = np.array([a for a, _ in st])
-    phi = np.array([b for _, b in st])
-    info = dict(method="quadrature", theta_deg=th, depth=H, bond=bond, params=params.name,
-                regularization=regularization, rtol=rtol, code_version=code_version())
-    return ChuteResult(z=z_hat * sc.length, velocity=u_hat * sc.velocity, phi=phi,
-                       pressure=p_out * sc.stress, shear_rate=gam * sc.rate, z_hat=z_hat,
-                       u_hat=u_hat, p_hat=p_out, gamma_hat=gam,
-                       surface_velocity=u_surface_minus_base * sc.velocity, scales=sc, info=info)
+    Returns (u, jumps) with jumps a list of the heights of the rate jumps found."""
+    du = 0.5 * (g[1:] + g[:-1]) * np.diff(z)
+    jumps = []
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.maximum(g[1:], g[:-1]) / np.minimum(g[1:], g[:-1])
+    for k in np.nonzero(ratio > 30.0)[0]:
+        lo_i, hi_i = (k + 1, k) if g[k] > g[k + 1] else (k, k + 1)   # lo_i: the slower point
+        ps, jump, _ = branch.crossing(p[lo_i], p[hi_i], math.sqrt(g[k] * g[k + 1]),
+                                      rtol=1e-8)
+        if not jump:
+            continue
+        zs = z[k] + (p[k] - ps) / (p[k] - p[k + 1]) * (z[k + 1] - z[k])
+        du[k] = g[k] * (zs - z[k]) + g[k + 1] * (z[k + 1] - zs)
+        jumps.append(float(zs))
+    return np.concatenate([[0.0], np.cumsum(du)]), jumps
 
 
 # ---------------------------------------------------------------------------------------------
@@ -388,7 +285,7 @@ def chute_quadrature(params: ParameterSet, *, theta_deg: float, depth: float, di
 def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diameter: float,
                 density: float, stiffness: float, bond: float = 0.0, gravity: float = 9.81,
                 n_cells: int = 200, regularization: float | None = 1e-6,
-                sweep_tol: float = 1e-9, steady_tol: float = 1e-7, max_steps: int = 200,
+                sweep_tol: float = 1e-9, steady_tol: float = 1e-10, max_steps: int = 200,
                 max_sweeps: int = 40, check_existence: bool = True) -> ChuteResult:
     r"""Steady velocity profile of a layer flowing down an incline (FiPy finite volumes).
 
@@ -399,7 +296,8 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     theta_deg : float
         Inclination [deg], 0 < theta < 90.
     depth : float
-        Layer depth H [m], at least 2 diameters.
+        Layer depth H [m], at least 2 diameters, and shallow enough that the base pressure
+        stays within the closure's range (the error says the limit).
     diameter : float
         Particle diameter d [m].
     density : float
@@ -407,18 +305,20 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     stiffness : float
         Contact stiffness k: [Pa] for Hertz sets, [N/m] for Hookean sets.
     bond : float, default 0
-        Modified Bond number Bo* (Sec. II); 0 is noncohesive.
+        Modified Bond number Bo* (Sec. II), 0 <= Bo* <= 1; 0 is noncohesive.
     gravity : float, default 9.81
         [m/s^2].
     n_cells : int, default 200
-        Uniform finite-volume cells across the depth.
+        Uniform finite-volume cells across the depth (4 to 100000).
     regularization : float or None, default 1e-6
-        Regularising rate gamma_r as a fraction of gamma_char = sqrt(g_hat H/d) (scaled), see
-        :mod:`cohesive_rheology.continuum._local`; None switches it off (a plug then fails).
+        Regularising rate gamma_r as a fraction of gamma_char = sqrt(g_hat H/d) (scaled),
+        0 < value <= 1e-2, see :mod:`cohesive_rheology.continuum._local`; None switches it off
+        (a plug then fails).
     sweep_tol : float
         Relative velocity update at which the sweeps of a step stop.
     steady_tol : float
-        Steady state: ``max |d tau/dz + phi g sin(theta)| / (g_hat sin(theta))`` below this.
+        Steady state: the rate residual max |tau_f - tan(theta) p_f| / (k_f gamma_char) (see
+        the module docstring) below this.
     max_steps, max_sweeps : int
         Limits of the pseudo-time march and of the sweeps per step.
     check_existence : bool
@@ -427,41 +327,49 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     Returns
     -------
     ChuteResult
+        Point values at the cell centres; ``info['branch']`` names the branch held.
 
     Raises
     ------
-    ValueError
+    TypeError, ValueError
         Bad input (names the input and its valid range).
     NoSteadyStateError
         ``reason="accelerating"`` (tan theta above the largest stress ratio at some depth) or
         ``"no_flow"`` (below the yield stress ratio everywhere).
     ConvergenceError
         The sweeps or the pseudo-time march failed.
+
+    Examples
+    --------
+    >>> import cohesive_rheology as cr
+    >>> ps = cr.parameter_set("hertz-vdw", mu=0.1)
+    >>> r = solve_chute(ps, theta_deg=24, depth=0.01, diameter=1e-3, density=2500,
+    ...                 stiffness=1e7, n_cells=16)
+    >>> r.z.size, bool(r.velocity[-1] < r.surface_velocity), r.info["branch"][:9]
+    (16, True, 'from rest')
     """
-    from fipy import (CellVariable, DiffusionTerm, FaceVariable, Grid1D, TransientTerm)
+    from fipy import CellVariable, DiffusionTerm, FaceVariable, Grid1D, TransientTerm
     from fipy.solvers.scipy import LinearLUSolver
 
     t_start = time.perf_counter()
-    th, H, grav, bond, n = _check_inputs(theta_deg, depth, diameter, gravity, bond, n_cells)
-    sc = scales(params, diameter, density, stiffness)
-    h = H / sc.length
-    g_hat = grav * sc.density * sc.length / sc.stress
-    c, s = math.cos(math.radians(th)), math.sin(math.radians(th))
-    tan_t = s / c
-    g_char = math.sqrt(g_hat * h)
-    g_reg = None if regularization is None else float(regularization) * g_char
+    n = check_integer("n_cells", n_cells, 4, 100000)
+    for name, v in (("sweep_tol", sweep_tol), ("steady_tol", steady_tol)):
+        number(name, v, lo=0.0, hi=1e-2)
+    max_steps = check_integer("max_steps", max_steps, 1)
+    max_sweeps = check_integer("max_sweeps", max_sweeps, 1)
+    cfg = chute_setup(params, theta_deg, depth, diameter, density, stiffness, bond, gravity,
+                      regularization)
+    th, sc, h, g_hat, c, s, tan_t = cfg.th, cfg.sc, cfg.h, cfg.g_hat, cfg.c, cfg.s, cfg.tan_t
+    bond, g_char, g_reg, branch = cfg.bond, cfg.g_char, cfg.g_reg, cfg.branch
     if check_existence:
-        _existence(params, tan_t, bond, g_hat * c * closures.PHI_MAX * h, g_reg, 10 * g_char,
-                   th, g_hat * c)
+        existence(params, tan_t, bond, cfg.p_max, g_reg, cfg.g_hi, th, g_hat * c)
 
     dx = h / n
     mesh = Grid1D(nx=n, dx=dx)
     z_c = (np.arange(n) + 0.5) * dx
-    # initial guess: the local balance tau_r(p, gamma) = tan(theta) p on the branch reached from
-    # rest (first root), with p from phi = 0.58; the march then converges the coupled problem.
-    pf0 = g_hat * c * 0.58 * (h - np.arange(n + 1) * dx)
-    g0 = _first_root_vec(np.maximum(pf0[:-1], 1e-300), tan_t, bond, params, g_reg,
-                         (g_reg * 1e-3) if g_reg else 1e-12 * g_char, 10 * g_char)
+    # initial guess: the local balance on the branch reached from rest, with p from phi = 0.58
+    pf0 = g_hat * c * 0.58 * (h - np.arange(n) * dx)
+    g0 = branch.rate(np.maximum(pf0, 1e-300))
     g0 = np.where(np.isfinite(g0), g0, 0.0)
     u0 = np.cumsum(g0 * dx) - 0.5 * g0[0] * dx     # g0 lives on the faces 0..n-1
     u = CellVariable(mesh=mesh, value=u0, hasOld=True, name="u")
@@ -475,37 +383,38 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
 
     phi_c = np.full(n, 0.58)
 
+    def faces_p(phi_cells):
+        return g_hat * c * np.concatenate([np.cumsum((phi_cells * dx)[::-1])[::-1], [0.0]])
+
     def update(uval):
         """Face shear rates, stresses and tangents from u; phi at the cells from the faces.
 
         phi is evaluated at the faces, where (p, gamma) are known to second order, and averaged
-        to the cells (the top face, p = 0, is extrapolated linearly): evaluating it at the cell
-        centres from averaged rates is first order in the top cell and pollutes p below."""
+        to the cells (the top face, p = 0, is extrapolated linearly)."""
         nonlocal phi_c
         phi_used = phi_c
         gf = np.empty(n + 1)
         gf[1:-1] = np.diff(uval) / dx
         gf[0] = uval[0] / (0.5 * dx)
         gf[-1] = 0.0
-        pf = g_hat * c * np.concatenate([np.cumsum((phi_c * dx)[::-1])[::-1], [0.0]])
-        pc = pf[1:] + 0.5 * g_hat * c * phi_c * dx
+        pf = faces_p(phi_c)
         st = local_state(pf[:-1], gf[:-1], bond, params, g_reg)
         phi_f = np.concatenate([st.phi, [2.0 * st.phi[-1] - st.phi[-2]]])
         phi_c = np.clip(0.5 * (phi_f[:-1] + phi_f[1:]), 1e-3, closures.PHI_MAX - 1e-6)
         k_f = np.concatenate([st.dtau, [0.0]])
         tau_f = np.concatenate([st.tau, [0.0]])
-        return gf, tau_f, k_f, pc, phi_used
+        return gf, tau_f, k_f, pf, phi_used
 
     def steady_residual(uval):
-        gf, tau_f, _, _, phi_used = update(uval)
-        r = np.diff(tau_f) / dx + phi_used * g_hat * s
-        return float(np.max(np.abs(r)) / (g_hat * s))
+        gf, tau_f, k_f, pf, _ = update(uval)
+        ge = np.abs(gf[:-1]) if g_reg is None else np.hypot(gf[:-1], g_reg)
+        keff = np.maximum(np.abs(k_f[:-1]), np.abs(tau_f[:-1]) / np.maximum(ge, 1e-300))
+        return float(np.max(np.abs(tau_f[:-1] - tan_t * pf[:-1]) / (keff * g_char)))
 
     dt_max = 1e12 / g_char
     dt = dt_max   # the initial guess is close: try the steady (Newton-like) step at once
     steps = sweeps_total = 0
     res = math.inf
-    uval = u.value.copy()
     while steps < max_steps:
         steps += 1
         u.updateOld()
@@ -514,7 +423,7 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
         converged = False
         for k in range(max_sweeps):
             try:
-                gf, tau_f, k_f, pc, phi_used = update(u.value)
+                gf, tau_f, k_f, _, phi_used = update(u.value)
             except ValueError:          # a state outside the closure's domain: back off
                 break
             # the weight (source) and the pressure in tau(g, p) use the same phi: then the
@@ -549,18 +458,78 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
         dt = min(dt * (8.0 if k <= 3 else 2.0), dt_max)
     else:
         raise ConvergenceError(f"chute: no steady state after {max_steps} pseudo-time steps "
-                               f"(last steady residual {res:.2e}, tolerance {steady_tol:g})")
-    uval = u.value.copy()
-    gf, tau_f, _, pc, _ = update(uval)
-    gc = 0.5 * (gf[:-1] + gf[1:])
-    # surface velocity: extrapolate with the top half cell (zero stress -> g from the top face)
-    u_surf = uval[-1] + 0.5 * dx * gf[-2] * 0.5
-    info = dict(method="fipy", theta_deg=th, depth=H, bond=bond, params=params.name,
+                               f"(last rate residual {res:.2e}, tolerance {steady_tol:g})")
+
+    # the branch reached from rest at every face: smallest root at the face pressure, phi and
+    # p iterated to consistency (the face balance decouples the faces once phi is known)
+    gf_march = np.empty(n)
+    gf_march[1:] = np.diff(u.value) / dx
+    gf_march[0] = u.value[0] / (0.5 * dx)
+    for it in range(60):
+        pf = faces_p(phi_c)
+        gfr = branch.rate(pf[:-1])
+        if not np.all(np.isfinite(gfr)):
+            raise ConvergenceError("chute: no root of tau_r = tan(theta) p on the branch from "
+                                   "rest at some face (outside the closure's domain)")
+        ge = gfr if g_reg is None else np.hypot(gfr, g_reg)
+        phi_f = _call(closures.volume_fraction, pf[:-1], ge, bond, params, check=False)
+        phi_f = np.concatenate([phi_f, [2.0 * phi_f[-1] - phi_f[-2]]])
+        new = np.clip(0.5 * (phi_f[:-1] + phi_f[1:]), 1e-3, closures.PHI_MAX - 1e-6)
+        change = float(np.max(np.abs(new - phi_c)))
+        phi_c = new
+        if change < 1e-14:
+            break
+    moved = int(np.count_nonzero(np.abs(gf_march - gfr) > 1e-3 * np.maximum(gfr, 1e-300)
+                                 + 1e-6 * np.max(gfr)))
+    uval = np.cumsum(gfr * dx) - 0.5 * gfr[0] * dx
+    u.setValue(uval)
+    res = steady_residual(uval)
+    if not res < max(steady_tol, 1e-9):
+        raise ConvergenceError(f"chute: the state on the branch from rest has rate residual "
+                               f"{res:.2e} (tolerance {steady_tol:g})")
+
+    # point values at the cell centres
+    pf = faces_p(phi_c)
+    pc = pf[1:] + 0.5 * g_hat * c * phi_c * dx
+    gc = branch.rate(pc)
+    phi_pt = _call(closures.volume_fraction, pc, gc if g_reg is None else np.hypot(gc, g_reg),
+                   bond, params, check=False)
+    zn = np.arange(2 * n) * 0.5 * dx                      # faces 0..n-1 and centres, interleaved
+    pn = np.empty(2 * n)
+    pn[0::2], pn[1::2] = pf[:-1], pc
+    gn = np.empty(2 * n)
+    gn[0::2], gn[1::2] = gfr, gc
+    un, jumps = velocity_from_rates(zn, pn, gn, branch)
+    u_c = un[1::2]
+    u_surf = u_c[-1] + _top_increment(pc[-1], gc[-1], 0.5 * dx, branch, g_hat * c, bond,
+                                      params, g_reg)
+    info = dict(method="fipy", theta_deg=th, depth=cfg.H, bond=bond, params=params.name,
                 n_cells=n, steps=steps, sweeps=sweeps_total, steady_residual=res,
-                regularization=regularization, gamma_reg_hat=g_reg, g_hat=g_hat,
-                wall_time_s=time.perf_counter() - t_start, code_version=code_version(),
-                engine="fipy")
-    return ChuteResult(z=z_c * sc.length, velocity=uval * sc.velocity, phi=phi_c.copy(),
-                       pressure=pc * sc.stress, shear_rate=gc * sc.rate, z_hat=z_c, u_hat=uval,
+                steady_tol=steady_tol, regularization=cfg.regularization, gamma_reg_hat=g_reg,
+                g_hat=g_hat, branch="from rest: the smallest rate with tau_r(p, gamma) = "
+                "tan(theta) p at every face", branch_faces_moved=moved, projection_iterations=it,
+                rate_jumps_z_hat=jumps, wall_time_s=time.perf_counter() - t_start,
+                code_version=code_version(), engine="fipy")
+    return ChuteResult(z=z_c * sc.length, velocity=u_c * sc.velocity, phi=phi_pt,
+                       pressure=pc * sc.stress, shear_rate=gc * sc.rate, z_hat=z_c, u_hat=u_c,
                        p_hat=pc, gamma_hat=gc, surface_velocity=float(u_surf * sc.velocity),
-                       scales=sc, info=info)
+                       scales=sc, info=info, branch=branch)
+
+
+def _top_increment(p_top, g_top, half, branch, g_cos, bond, params, g_reg) -> float:
+    """u(H) - u(z_top) over the top half cell: the integral of gamma dz = gamma dp / (g cos phi)
+    from p = 0 to p(z_top), Gauss-Legendre in s = sqrt(p) (gamma ~ sqrt(p) near a free surface
+    that shears); the trapezoid with the top rate where the law has no state at small p."""
+    x, w = np.polynomial.legendre.leggauss(8)
+    sq = math.sqrt(p_top)
+    sn = 0.5 * sq * (x + 1.0)
+    pn = sn * sn
+    gn = branch.rate(pn)
+    if np.all(np.isfinite(gn)):
+        ge = gn if g_reg is None else np.hypot(gn, g_reg)
+        try:
+            phn = _call(closures.volume_fraction, pn, ge, bond, params, check=False)
+            return float(np.sum(0.5 * sq * w * 2.0 * sn * gn / (g_cos * phn)))
+        except ValueError:
+            pass
+    return float(g_top * half)

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from ..parameters import parameter_set
-from .chute import solve_chute, yield_plug_depth
+from .chute import solve_chute
+from .chute_reference import yield_plug_depth
 from .plane_shear import equal_area_bands, flow_curve, solve_plane_shear_scaled
 
 __all__ = ["run_demo"]
