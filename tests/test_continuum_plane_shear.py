@@ -259,3 +259,68 @@ def test_plane_shear_si_fixed_mean_phi():
     assert np.mean(r.phi) == pytest.approx(0.58, abs=1e-10)
     p_exp = float(closures.pressure(np.array([0.58, 0.58]), np.array([1e-4, 1e-4]), 0.0, PS)[0])
     np.testing.assert_allclose(r.pressure, p_exp * k, rtol=1e-6)
+
+
+def test_plane_shear_refuses_a_state_beyond_the_domain():
+    # a mean rate beyond the edge of the closure's domain at this load (the layer would dilate
+    # below phi_a): refused before any work, naming what to change (was returned as
+    # "homogeneous" with an absurd S/p)
+    from cohesive_rheology.continuum import DomainError
+
+    law = _Law(PS, 1e-5, 1e-4, 1e-7, 20, 1e-4, None, False)
+    cap = law.rate_cap(1e-4)
+    with pytest.raises(DomainError, match="wall speed"):
+        solve_plane_shear_scaled(PS, gap_hat=40.0, gamma_mean=2.0 * cap, bond=1e-5, p_hat=1e-4,
+                                 n_cells=20)
+    # the CLI's example, Bo* = 1e3: beyond the closures' Bo* <= 1
+    with pytest.raises(ValueError, match="bond"):
+        solve_plane_shear(PS, gap=0.04, wall_speed=0.0253, diameter=1e-3, density=2500.0,
+                          stiffness=1e7, bond=1e3, normal_stress=1000.0, n_cells=50)
+
+
+def test_final_state_outside_the_domain_is_an_error():
+    from cohesive_rheology.continuum import DomainError
+    from cohesive_rheology.continuum.plane_shear import _check_final_domain
+
+    law = _Law(PS, 1e-5, 1e-4, 1e-7, 20, 1e-4, None, False)
+    cap = law.rate_cap(1e-4)
+    g = np.full(20, 0.5 * cap)
+    _check_final_domain(g, law, 1e-4, "banded")          # inside: no error
+    g[3] = 1.01 * cap
+    with pytest.raises(DomainError, match="edge of the closure's domain"):
+        _check_final_domain(g, law, 1e-4, "banded")
+    g[3] = -1e-9
+    with pytest.raises(DomainError, match="backwards"):
+        _check_final_domain(g, law, 1e-4, "banded")
+
+
+@pytest.mark.parametrize("bad, name, exc", [
+    (dict(xi_d=1e6), "xi_d", ValueError),
+    (dict(bond=2.0), "bond", ValueError),
+    (dict(gamma_mean=True), "gamma_mean", TypeError),
+    (dict(n_cells=True), "n_cells", TypeError),
+    (dict(p_hat="1e-4"), "p_hat", TypeError),
+])
+def test_plane_shear_refuses_bad_input_naming_it(bad, name, exc):
+    with pytest.raises(exc, match=name):
+        solve_plane_shear_scaled(PS4, **{**BAND, "n_cells": 20, **bad})
+
+
+def test_bands_report_extremes_and_equal_area_plateaus(banded50):
+    b = banded50.bands
+    gm, H = BAND["gamma_mean"], BAND["gap_hat"]
+    assert banded50.info["bands_expected"] and banded50.info["flow_curve_slope_at_mean"] < 0
+    assert b["gamma_high_extreme"] == b["gamma_high"] == banded50.gamma_hat.max()
+    assert b["width_high_profile"] == b["width_high"]
+    ea = equal_area_bands(PS4, BAND["p_hat"], BAND["bond"], 1e-3 * gm, 1.6e-3)
+    assert b["gamma_high_equal_area"] == pytest.approx(ea["gamma_high"], rel=1e-6)
+    # lever rule: the plateaus carry the mean rate
+    assert (b["gamma_low_equal_area"] * b["width_low_lever_rule"]
+            + b["gamma_high_equal_area"] * b["width_high_lever_rule"]) == pytest.approx(gm * H)
+    assert b["width_high_lever_rule"] + b["width_low_lever_rule"] == pytest.approx(H)
+
+
+def test_monotone_flow_curve_expects_no_bands():
+    r = solve_plane_shear_scaled(PS, gap_hat=40.0, gamma_mean=1e-4, bond=0.0, p_hat=1e-4,
+                                 n_cells=16)
+    assert r.info["bands_expected"] is False and r.info["steady_reason"] == "homogeneous"

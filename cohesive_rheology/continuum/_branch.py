@@ -18,18 +18,7 @@ import numpy as np
 from ..parameters import ParameterSet
 from ._local import _p_floor, tau_at_pressure
 
-__all__ = ["RestBranch", "first_root"]
-
-
-def first_root(p: float, tan_t: float, bond: float, params: ParameterSet, g_reg, g_lo, g_hi,
-               n_scan: int = 160):
-    """Smallest gamma > 0 with tau_r(p, gamma) = tan_t p, scalar p.
-
-    Returns (gamma, status) with status "ok" or "accelerating" (tau_r / p stays below tan_t up
-    to the edge of the model's domain, or p lies below every reachable pressure).
-    """
-    g = RestBranch(tan_t, bond, params, g_reg, g_lo, g_hi, n_scan).rate(np.array([float(p)]))
-    return (float(g[0]), "ok") if np.isfinite(g[0]) else (math.nan, "accelerating")
+__all__ = ["RestBranch"]
 
 
 class RestBranch:

@@ -59,7 +59,7 @@ import numpy as np
 
 from .. import closures
 from ..parameters import ParameterSet
-from ._branch import RestBranch, first_root
+from ._branch import RestBranch
 from ._common import (ConvergenceError, NoSteadyStateError, Scales, check_integer, code_version,
                       number, scales)
 from ._local import _call, local_state, tau_at_pressure
@@ -243,10 +243,10 @@ def existence(params, tan_t, bond, p_max, g_reg, g_hi, theta_deg, g_hat_cos):
             f"stress ratio eta(p, gamma_hat -> 0) = {eta_y:.4g} even at the base "
             f"(p_hat = {p_max:.3g}); the layer stays at rest (u = 0)",
             depth_scaled=p_max / g_hat_cos)
-    for p in np.geomspace(p_max * 1e-6, p_max, 13):
-        _, status = first_root(p, tan_t, bond, params, g_reg, max(g0, 1e-14) * 1e-2, g_hi,
-                               n_scan=120)
-        if status == "accelerating":
+    probe = np.geomspace(p_max * 1e-6, p_max, 13)
+    roots = RestBranch(tan_t, bond, params, g_reg, max(g0, 1e-14) * 1e-2, g_hi).rate(probe)
+    for p, root in zip(probe, roots):
+        if not np.isfinite(root):
             raise NoSteadyStateError(
                 "accelerating", theta_deg,
                 f"no steady state at theta = {theta_deg:g} deg: tan(theta) = {tan_t:.4g} exceeds "
@@ -268,8 +268,11 @@ def velocity_from_rates(z: np.ndarray, p: np.ndarray, g: np.ndarray,
         ratio = np.maximum(g[1:], g[:-1]) / np.minimum(g[1:], g[:-1])
     for k in np.nonzero(ratio > 30.0)[0]:
         lo_i, hi_i = (k + 1, k) if g[k] > g[k + 1] else (k, k + 1)   # lo_i: the slower point
-        ps, jump, _ = branch.crossing(p[lo_i], p[hi_i], math.sqrt(g[k] * g[k + 1]),
-                                      rtol=1e-8)
+        level = math.sqrt(g[k] * g[k + 1])
+        _, jump, (pa, pb) = branch.crossing(p[lo_i], p[hi_i], level, rtol=1e-4)
+        if not jump:            # a steep but continuous rise: the trapezoid rule holds
+            continue
+        ps, jump, _ = branch.crossing(pa, pb, level, rtol=1e-9)
         if not jump:
             continue
         zs = z[k] + (p[k] - ps) / (p[k] - p[k + 1]) * (z[k + 1] - z[k])

@@ -92,7 +92,7 @@ def _breaks(branch, s_hi: float, n_scan: int) -> list[tuple[float, float]]:
 def chute_quadrature(params: ParameterSet, *, theta_deg: float, depth: float, diameter: float,
                      density: float, stiffness: float, bond: float = 0.0, gravity: float = 9.81,
                      regularization: float | None = 1e-6, n_out: int = 200,
-                     n_nodes: int = 1200) -> ChuteResult:
+                     n_nodes: int = 1200, z_out: np.ndarray | None = None) -> ChuteResult:
     """Semi-analytic steady chute profile of the same (regularised) model, by quadrature.
 
     The pressure range is cut at the rate jumps and creep-to-flow transitions of the branch
@@ -101,8 +101,8 @@ def chute_quadrature(params: ParameterSet, *, theta_deg: float, depth: float, di
     (s = s_a + (s_b - s_a)(1 - cos(pi x))/2, x uniform), cumulative Simpson rule. The depth
     delta(p) is interpolated by cubic Hermite polynomials with its exact derivative
     1 / (g cos(theta) phi) and inverted at the ``n_out`` output heights (cell centres of a
-    uniform grid, as :func:`solve_chute` with ``n_cells = n_out``). Same other arguments as
-    :func:`solve_chute`.
+    uniform grid, as :func:`solve_chute` with ``n_cells = n_out``), or at the heights ``z_out``
+    [m] (increasing, inside the layer) when given. Same other arguments as :func:`solve_chute`.
 
     Returns
     -------
@@ -191,7 +191,14 @@ def chute_quadrature(params: ParameterSet, *, theta_deg: float, depth: float, di
 
     p_base = p_at(h)
     u_s = float(w_of(p_base))
-    z_hat = (np.arange(n_out) + 0.5) * h / n_out
+    if z_out is None:
+        z_hat = (np.arange(n_out) + 0.5) * h / n_out
+    else:
+        z_hat = np.asarray(z_out, dtype=float) / sc.length
+        if z_hat.ndim != 1 or z_hat.size < 2 or np.any(np.diff(z_hat) <= 0) or not (
+                0.0 <= z_hat[0] and z_hat[-1] < h):
+            raise ValueError(f"z_out must be increasing heights in [0, depth) m, at least two, "
+                             f"got {z_out!r}")
     p_out = np.array([p_at(h - z) for z in z_hat])
     u_hat = u_s - w_of(p_out)
     gam = branch.rate(np.maximum(p_out, p_start))

@@ -78,10 +78,18 @@ state with a growing mode is never returned as steady (ConvergenceError). No ste
 Beyond the model's domain (at fixed p a fast enough shear dilates the layer to phi_a, below which
 Eq. 10 has no monotone branch) transients may briefly overshoot; there the law is continued
 as a Newtonian branch tau(cap) gamma / cap from 0.999 of the edge rate (increasing, stable),
-counted in ``info['extension_evaluations']``; ``info['extended_beyond_domain_final']`` says
-whether the final state uses it (it must not for a result to be trusted). Shear reversal
-(gamma < 0) is continued linearly (``info['reversed_final']``). A steady Picard iteration on a
-secant viscosity would hide the instability, so none is used.
+counted in ``info['extension_evaluations']``. Shear reversal (gamma < 0) is continued linearly.
+Neither continuation is the model: a homogeneous state beyond the edge is refused before any
+work, and a final state that uses either raises :class:`DomainError` naming the bound and what to
+change (``info['extended_beyond_domain_final']`` and ``info['reversed_final']`` are therefore
+False in every returned result). A steady Picard iteration on a secant viscosity would hide the
+instability, so none is used.
+
+Bands expected: ``info['bands_expected']`` says whether the flow curve at fixed pressure falls at
+the mean rate (d tau/d gamma < 0, ``info['flow_curve_slope_at_mean']``), the linear instability
+of the homogeneous state; ``steady_reason`` says what the run reached. ``bands`` holds the
+profile's extremes and, for a banded state, the equal-area plateau rates with their lever-rule
+widths (:func:`.bands.band_analysis`, :func:`.bands.lever_rule`).
 """
 
 from __future__ import annotations
@@ -94,8 +102,10 @@ import numpy as np
 
 from .. import closures
 from ..parameters import ParameterSet
-from ._common import ConvergenceError, Scales, code_version, scales
+from ._common import (ConvergenceError, DomainError, Scales, check_integer, code_version, number,
+                      scales)
 from ._local import TabulatedLaw, _call, _p_floor, local_state, tau_at_pressure
+from .bands import band_analysis, equal_area_bands, flow_curve, lever_rule
 
 __all__ = ["PlaneShearResult", "solve_plane_shear", "solve_plane_shear_scaled",
            "flow_curve", "equal_area_bands", "band_analysis", "linear_growth_rate",
@@ -169,137 +179,6 @@ class PlaneShearResult:
         ax.set_xlabel("u / U")
         ax.set_ylabel("z / H")
         return ax
-
-
-# ---------------------------------------------------------------------------------------------
-# flow curve, equal-area prediction, band analysis
-# ---------------------------------------------------------------------------------------------
-
-def flow_curve(params: ParameterSet, gamma_hat: np.ndarray, bond: float, *,
-               p_hat: float | None = None, phi: float | None = None,
-               gamma_reg: float | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Shear stress tau(gamma_hat) at fixed pressure (``p_hat``) or fixed volume fraction
-    (``phi``); returns (tau_hat, phi_or_p). Points outside the model's domain (no volume fraction
-    on the monotone branch of Eq. 10) are NaN."""
-    g = np.asarray(gamma_hat, dtype=float)
-    if (p_hat is None) == (phi is None):
-        raise ValueError("give exactly one of p_hat (imposed load) or phi (fixed volume fraction)")
-    if phi is not None:
-        tau = _call(closures.shear_stress, phi, g, bond, params, check=False)
-        p = _call(closures.pressure, phi, g, bond, params, check=False)
-        return np.asarray(tau), np.asarray(p)
-    ok = (_p_floor(g, bond, params) < p_hat) & (
-        _call(closures.pressure, closures.PHI_MAX - 1e-9, g, bond, params, check=False) > p_hat)
-    tau = np.full(g.shape, np.nan)
-    ph = np.full(g.shape, np.nan)
-    if np.any(ok):
-        tau[ok] = tau_at_pressure(p_hat, g[ok], bond, params, gamma_reg)
-        ge = g[ok] if gamma_reg is None else np.hypot(g[ok], gamma_reg)
-        ph[ok] = _call(closures.volume_fraction, p_hat, ge, bond, params, check=False)
-    return tau, ph
-
-
-def equal_area_bands(params: ParameterSet, p_hat: float, bond: float, gamma_reg: float | None,
-                     g_max: float) -> dict:
-    r"""Band state selected by the gradient term: equal-area (Maxwell) construction.
-
-    At steady state S = tau_r(gamma) - K xi^2 gamma'' is uniform; multiplying by gamma' and
-    integrating across an interface between two plateaus gives
-    int_{gamma_1}^{gamma_3} (tau_r - S) d gamma = 0, independent of K, xi and phi(z). Returns the
-    selected stress ``S`` and the band rates ``gamma_low``, ``gamma_high`` (scaled), or raises
-    ValueError if tau_r(gamma) at this pressure has no decreasing part below ``g_max``.
-    """
-    from scipy.integrate import quad
-    from scipy.optimize import brentq, minimize_scalar
-
-    g = np.concatenate([np.linspace(0.0, 50 * (gamma_reg or 0.0), 400)[1:],
-                        np.geomspace(max(gamma_reg or 0.0, 1e-12 * g_max) * 50, g_max, 800)])
-    tau, _ = flow_curve(params, g, bond, p_hat=p_hat, gamma_reg=gamma_reg)
-    ok = np.isfinite(tau)
-    g, tau = g[ok], tau[ok]
-    d = np.diff(tau)
-    dec = np.nonzero(d < 0)[0]
-    if dec.size == 0:
-        raise ValueError("the flow curve at this pressure is monotone: no bands")
-    i_peak = dec[0]
-    i_min = i_peak + int(np.argmin(tau[i_peak:]))
-    if i_min >= tau.size - 1 or tau[i_min:].max() <= tau[i_min]:
-        raise ValueError("the flow curve does not rise again within the model's domain")
-
-    # the law at this pressure, tabulated (cubic Hermite in ln gamma_e, < 1e-8 relative): the
-    # quadratures below call it ~1e4 times
-    g_lo = gamma_reg if gamma_reg else 1e-3 * g[0]
-    table = TabulatedLaw(p_hat, bond, params, gamma_reg, g_lo, float(g[-1]))
-    two = np.empty(2)
-
-    def T(x):
-        two[:] = x
-        return float(table.state(two).tau[0])
-
-    gp = minimize_scalar(lambda x: -T(x), bracket=(g[max(i_peak - 1, 0)], g[i_peak],
-                                                    g[i_peak + 1])).x if i_peak > 0 else g[0]
-    gm = minimize_scalar(T, bracket=(g[i_min - 1], g[i_min], g[i_min + 1])).x
-    t_peak, t_min = T(gp), T(gm)
-    t_top = min(t_peak, float(tau[i_min:].max()))
-
-    def roots(S):
-        g1 = brentq(lambda x: T(x) - S, g[0] * 1e-3 if gamma_reg else g_lo, gp, xtol=1e-300,
-                    rtol=1e-13)
-        j = i_min + int(np.argmax(tau[i_min:] >= S))
-        g3 = brentq(lambda x: T(x) - S, gm, g[j], xtol=1e-300, rtol=1e-13)
-        return g1, g3
-
-    def area(S):
-        g1, g3 = roots(S)
-        return quad(lambda x: T(x) - S, g1, g3, points=[gp, gm], limit=400,
-                    epsabs=1e-14 * abs(S) * g3, epsrel=1e-10)[0]
-
-    lo, hi = t_min * (1 + 1e-9), t_top * (1 - 1e-9)
-    if area(lo) * area(hi) > 0:
-        raise ValueError("no equal-area stress between the spinodal values")
-    S = brentq(area, lo, hi, xtol=1e-300, rtol=1e-12)
-    g1, g3 = roots(S)
-    return dict(S=S, gamma_low=g1, gamma_high=g3, gamma_peak=gp, gamma_min=gm,
-                tau_peak=t_peak, tau_min=t_min)
-
-
-def band_analysis(z: np.ndarray, gamma: np.ndarray, dz: float) -> dict:
-    """Bands of a shear-rate profile (scaled units).
-
-    The plateau rates are the extremes ``gamma_low = min``, ``gamma_high = max``; with
-    x = (gamma - gamma_low)/(gamma_high - gamma_low), the flowing-band width is the lever-rule
-    width ``width_high = int x dz`` (smooth in the profile, so it converges under refinement
-    instead of jumping by whole cells), ``width_low = H - width_high``; the interface width is
-    the 10-90 % distance (linear interpolation of the crossings, averaged over the interfaces);
-    ``n_interfaces`` counts crossings of x = 1/2. Medians of gamma in each band are given too.
-    """
-    g = np.asarray(gamma, dtype=float)
-    z = np.asarray(z, dtype=float)
-    H = float(z.size * dz)
-    lo, hi = float(np.min(g)), float(np.max(g))
-    if hi - lo <= 1e-6 * max(abs(hi), 1e-300):
-        return dict(banded=False, width_high=H, width_low=0.0, gamma_high=float(np.median(g)),
-                    gamma_low=float(np.median(g)), gamma_high_median=float(np.median(g)),
-                    gamma_low_median=float(np.median(g)), interface_width=0.0,
-                    n_interfaces=0, high_at_top=None)
-    x = (g - lo) / (hi - lo)
-    high = x > 0.5
-    n_int = int(np.count_nonzero(np.diff(high.astype(int))))
-
-    def crossings(level):
-        s = np.nonzero(np.diff((x > level).astype(int)))[0]
-        return np.array([z[k] + (level - x[k]) / (x[k + 1] - x[k]) * dz for k in s])
-
-    c1, c9 = crossings(0.1), crossings(0.9)
-    if n_int >= 1 and c1.size == c9.size == n_int:
-        iw = float(np.mean(np.abs(c9 - c1)))
-    else:
-        iw = float("nan")
-    w_high = float(np.sum(x) * dz)
-    return dict(banded=True, width_high=w_high, width_low=H - w_high, gamma_high=hi,
-                gamma_low=lo, gamma_high_median=float(np.median(g[high])),
-                gamma_low_median=float(np.median(g[~high])), interface_width=iw,
-                n_interfaces=n_int, high_at_top=bool(x[-1] > x[0]))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -379,6 +258,8 @@ class _Law:
         self._cap = {}
         self.table = None
         self.P = p_hat
+        if p_hat is not None:
+            self.check_rate(p_hat, gm)
         if p_hat is not None and tabulate:
             g_lo = g_reg if g_reg is not None else 1e-8 * gm
             self.table = TabulatedLaw(p_hat, bond, params, g_reg, g_lo,
@@ -413,6 +294,18 @@ class _Law:
                 pass
             hi += 0.5
         return math.exp(brentq(f, lo, hi, xtol=1e-15, rtol=1e-14))
+
+    def check_rate(self, P, gm):
+        """DomainError if the homogeneous state at rate gm and pressure P is beyond the edge of
+        the closure's domain (no volume fraction on the monotone branch of Eq. 10)."""
+        cap = self.rate_cap(P)
+        if gm >= cap:
+            edge = "phi_a" if self.bond > 0 else "1e-3"
+            raise DomainError(
+                f"plane shear: the mean rate U/H = {gm:.4g} (scaled) is beyond {cap:.4g}, the "
+                f"largest rate at which the closure has a volume fraction at p_hat = {P:.4g} "
+                f"(the layer would dilate below phi = {edge}, Eq. 10): lower the wall speed or "
+                f"raise the normal load")
 
     def rate_cap(self, P):
         """Largest rate with a volume fraction on the monotone branch at pressure P (x 0.999)."""
@@ -533,6 +426,50 @@ class _NewtonFiPy:
         return self.g.value - gk
 
 
+def _bands_expected(params, P, gm, bond, g_reg) -> tuple[bool, float]:
+    """Whether the homogeneous state at (P, gm) bands: the flow curve at fixed pressure falls
+    there, d tau/d gamma < 0 (:func:`cohesive_rheology.closures.well_posedness` where
+    available, else the same slope from the local law's analytic tangent)."""
+    ge = gm if g_reg is None else math.hypot(gm, g_reg)
+    two = np.array([ge, ge])
+    wp = getattr(closures, "well_posedness", None)
+    if wp is not None:
+        phi = _call(closures.volume_fraction, P, two, bond, params, check=False)
+        slope = float(np.asarray(wp(phi, two, bond, params, check=False).slope)[0])
+    else:
+        slope = float(local_state(np.full(2, P), two, bond, params, None).dtau[0])
+    return bool(slope < 0.0), slope
+
+
+def _check_final_domain(gv, law, P, reason) -> None:
+    """DomainError if the state reached uses the continuations beyond the closure's domain."""
+    cap = law.rate_cap(P)
+    over = np.abs(gv) > cap
+    if np.any(over):
+        raise DomainError(
+            f"plane shear: the {reason} state reached has {int(over.sum())} cells at rates "
+            f"beyond {cap:.4g} (scaled), the edge of the closure's domain at p_hat = {P:.4g} "
+            f"(no volume fraction on the monotone branch of Eq. 10 there; the solver's "
+            f"Newtonian continuation is not the model): lower the wall speed or raise the "
+            f"normal load")
+    if np.any(gv < 0.0):
+        raise DomainError(
+            f"plane shear: the {reason} state reached has {int((gv < 0).sum())} cells shearing "
+            f"backwards (gamma < 0), where the solver continues the law linearly (not the "
+            f"model): lower the gradient length xi_d or refine the mesh")
+
+
+def _plateau_bands(params, P, bond, g_reg, gm, h, g_max) -> dict:
+    """Equal-area plateau rates and their lever-rule widths, labelled (empty if none)."""
+    try:
+        ea = equal_area_bands(params, P, bond, g_reg, g_max)
+        lr = lever_rule(h, gm, ea["gamma_low"], ea["gamma_high"])
+    except ValueError:
+        return {}
+    return dict(gamma_low_equal_area=ea["gamma_low"], gamma_high_equal_area=ea["gamma_high"],
+                stress_equal_area=ea["S"], **lr)
+
+
 def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean: float,
                              bond: float, p_hat: float | None = None,
                              phi_mean: float | None = None, xi_d: float = 0.0,
@@ -606,35 +543,29 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
         exception carries ``.state`` (z_hat, gamma_hat, strain).
     """
     t_start = time.perf_counter()
-    h = float(gap_hat)
-    if not (h > 4.0 and math.isfinite(h)):
-        raise ValueError(f"gap_hat (H/d) must be > 4, got {gap_hat!r}")
-    gm = float(gamma_mean)
-    if not (gm > 0.0 and math.isfinite(gm)):
-        raise ValueError(f"gamma_mean must be > 0 (scaled U/H), got {gamma_mean!r}")
-    if not (bond >= 0.0 and math.isfinite(bond)):
-        raise ValueError(f"bond must be >= 0 (Bo*), got {bond!r}")
+    h = number("gap_hat", gap_hat, lo=4.0, hi=1e6, unit="(H/d)")
+    gm = number("gamma_mean", gamma_mean, lo=0.0, hi=closures.GAMMA_HAT_MAX,
+                unit="(scaled U/H)")
+    bond = number("bond", bond, lo=0.0, hi=closures.BOND_MAX, lo_open=False, unit="(Bo*)")
     if (p_hat is None) == (phi_mean is None):
         raise ValueError("give exactly one of p_hat (imposed normal load) or phi_mean "
                          "(fixed mean volume fraction)")
-    if p_hat is not None and not (p_hat > 0 and math.isfinite(p_hat)):
-        raise ValueError(f"p_hat must be > 0, got {p_hat!r}")
-    if phi_mean is not None and not (0.0 < phi_mean < closures.PHI_MAX):
-        raise ValueError(f"phi_mean must be in (0, {closures.PHI_MAX:.4f}), got {phi_mean!r}")
-    if not (xi_d >= 0.0 and math.isfinite(xi_d)):
-        raise ValueError(f"xi_d must be >= 0 (gradient length in diameters), got {xi_d!r}")
-    n = int(n_cells)
-    if n != n_cells or n < 8:
-        raise ValueError(f"n_cells must be an integer >= 8, got {n_cells!r}")
-    if regularization is not None and not (regularization > 0 and math.isfinite(regularization)):
-        raise ValueError(f"regularization must be > 0 or None, got {regularization!r}")
+    p_hat = number("p_hat", p_hat, lo=0.0, allow_none=True, unit="(scaled pressure)")
+    phi_mean = number("phi_mean", phi_mean, lo=0.0, hi=closures.PHI_MAX, hi_open=True,
+                      allow_none=True)
+    xi_d = number("xi_d", xi_d, lo=0.0, hi=h / 4.0, lo_open=False,
+                  unit="diameters (gradient length, at most a quarter of the gap)")
+    n = check_integer("n_cells", n_cells, 8, 20000)
+    regularization = number("regularization", regularization, lo=0.0, hi=0.1, allow_none=True,
+                            unit="(gamma_r / gamma_mean)")
     for name, v in (("perturbation", perturbation), ("steady_tol", steady_tol),
                     ("newton_tol", newton_tol), ("time_tol", time_tol),
-                    ("dt0_strain", dt0_strain), ("dt_max_strain", dt_max_strain)):
-        if not (v > 0 and math.isfinite(v)):
-            raise ValueError(f"{name} must be a positive finite number, got {v!r}")
-    if fixed_dt_strain is not None and not (fixed_dt_strain > 0):
-        raise ValueError(f"fixed_dt_strain must be > 0 or None, got {fixed_dt_strain!r}")
+                    ("dt0_strain", dt0_strain), ("dt_max_strain", dt_max_strain),
+                    ("max_strain", max_strain)):
+        number(name, v, lo=0.0)
+    fixed_dt_strain = number("fixed_dt_strain", fixed_dt_strain, lo=0.0, allow_none=True)
+    max_steps = check_integer("max_steps", max_steps, 1)
+    max_newton = check_integer("max_newton", max_newton, 1)
     g_reg = None if regularization is None else float(regularization) * gm
     if check_stability is None:
         check_stability = n <= 2000
@@ -652,6 +583,9 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
 
     law = _Law(params, bond, gm, g_reg, n, p_hat, phi_mean, tabulate)
     st0 = law(g_init)
+    if p_hat is None:
+        law.check_rate(law.P, gm)
+    bands_expected, slope_mean = _bands_expected(params, law.P, gm, bond, g_reg)
     tau_m = float(tau_at_pressure(law.P, np.array([gm, gm]), bond, params, g_reg)[0])
     K = tau_m / gm                      # gradient coefficient: secant viscosity at gamma_mean
     kxi2 = K * (xi_d ** 2)
@@ -793,10 +727,13 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
             raise fail(f"plane shear: the stationary state reached at strain {t * gm:.3g} is "
                        f"linearly unstable (growth rate {growth:.3g} gamma_mean): not a steady "
                        f"state (time step too large for the instability?)")
+    P = law.P
+    _check_final_domain(gv, law, P, steady_reason)
     u = np.concatenate([[0.0], np.cumsum(gv * dx)])
     u_c = 0.5 * (u[:-1] + u[1:])
     bands = band_analysis(z, gv, dx)
-    P = law.P
+    if bands["banded"]:
+        bands.update(_plateau_bands(params, P, bond, g_reg, gm, h, law.rate_cap(P)))
     info = dict(params=params.name, gap_hat=h, gamma_mean=gm, u_wall_hat=gm * h, bond=bond,
                 p_hat_imposed=p_hat, phi_mean=phi_mean, xi_d=xi_d, K_hat=K, n_cells=n,
                 regularization=regularization, gamma_reg_hat=g_reg, perturbation=perturbation,
@@ -804,6 +741,7 @@ def solve_plane_shear_scaled(params: ParameterSet, *, gap_hat: float, gamma_mean
                 damped_iterations=n_damped,
                 newton_per_step_max=int(max(newton_hist) if newton_hist else 0),
                 strain=t * gm, steady_reason=steady_reason, stress_spread=spread,
+                bands_expected=bands_expected, flow_curve_slope_at_mean=slope_mean,
                 max_growth_rate=growth, final_residual=final_residual,
                 u_top_hat=float(u[-1]),
                 phi_mean_final=float(np.mean(st.phi)),
@@ -828,13 +766,21 @@ def solve_plane_shear(params: ParameterSet, *, gap: float, wall_speed: float, di
     Hertz, [N/m] Hookean), normal stress [Pa] (imposed load) or a fixed mean volume fraction;
     xi_d is the gradient length in particle diameters. Other keywords go to
     :func:`solve_plane_shear_scaled`. Returns a :class:`PlaneShearResult` in SI (scaled arrays
-    kept alongside)."""
+    kept alongside).
+
+    Examples
+    --------
+    >>> import cohesive_rheology as cr
+    >>> ps = cr.parameter_set("hertz-vdw", mu=0.1)
+    >>> r = solve_plane_shear(ps, gap=0.04, wall_speed=0.0253, diameter=1e-3, density=2500,
+    ...                       stiffness=1e7, normal_stress=1000.0, n_cells=16)
+    >>> r.info["steady_reason"], r.info["bands_expected"], r.z.size
+    ('homogeneous', False, 16)
+    """
     sc = scales(params, diameter, density, stiffness)
-    for name, v in (("gap", gap), ("wall_speed", wall_speed)):
-        if not (float(v) > 0 and math.isfinite(float(v))):
-            raise ValueError(f"{name} must be a positive finite number (SI), got {v!r}")
-    if normal_stress is not None and not (float(normal_stress) > 0):
-        raise ValueError(f"normal_stress must be > 0 Pa, got {normal_stress!r}")
+    gap = number("gap", gap, lo=0.0, unit="m")
+    wall_speed = number("wall_speed", wall_speed, lo=0.0, unit="m/s")
+    normal_stress = number("normal_stress", normal_stress, lo=0.0, allow_none=True, unit="Pa")
     h = gap / sc.length
     gm = wall_speed / gap / sc.rate
     r = solve_plane_shear_scaled(params, gap_hat=h, gamma_mean=gm, bond=bond,
