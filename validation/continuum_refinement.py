@@ -12,7 +12,7 @@ mesh: velocity at the faces, selected stress, lever-rule band width.
 Writes data/continuum_refinement_<part>.csv with provenance columns (code version, engine,
 parameters, wall time) and prints the tables with observed orders log2(e_N / e_2N).
 
-    python validation/continuum_refinement.py chute [N ...]
+    python validation/continuum_refinement.py chute [N ...] [case-prefix ...]
     python validation/continuum_refinement.py plane-shear [N ...]
 """
 
@@ -57,9 +57,11 @@ def orders(e):
         return np.concatenate([[np.nan], np.log2(e[:-1] / e[1:])])
 
 
-def chute(ns):
+def chute(ns, out, only=None):
     rows = []
     for case, c in CHUTE_CASES.items():
+        if only and not any(case.startswith(o) for o in only):
+            continue
         ps = cr.parameter_set(c["set"], mu=0.1)
         kw = dict(GEOM, stiffness=c["stiffness"], bond=c["bond"], theta_deg=c["theta_deg"])
         for n in ns:
@@ -81,6 +83,7 @@ def chute(ns):
                              regularization=r.info["regularization"], engine="fipy",
                              reference="chute_quadrature n_nodes=4800",
                              code_version=code_version()))
+            pd.DataFrame(rows).to_csv(out, index=False)         # progress survives a crash
             print(f"{case:48s} N={n:5d} err_u={err:.3e} plug={d_r:.5f} d (ref {d_q:.5f}) "
                   f"moved={r.info['branch_faces_moved']} {wall:.1f} s", flush=True)
     return pd.DataFrame(rows)
@@ -121,15 +124,15 @@ def plane_shear(ns):
 
 def main(argv):
     part = argv[0] if argv else "chute"
+    out = ROOT / "data" / f"continuum_refinement_{part.replace('-', '_')}.csv"
+    nums = [int(a) for a in argv[1:] if a.isdigit()]
+    only = [a for a in argv[1:] if not a.isdigit()]        # case name prefixes
     if part == "chute":
-        ns = [int(a) for a in argv[1:]] or [50, 100, 200, 400, 800, 1600]
-        df = chute(ns)
+        df = chute(nums or [50, 100, 200, 400, 800, 1600], out, only)
         key = "err_u"
     else:
-        ns = [int(a) for a in argv[1:]] or [25, 50, 100, 200, 400, 800]
-        df = plane_shear(ns)
+        df = plane_shear(nums or [25, 50, 100, 200, 400, 800])
         key = "err_u_vs_finest"
-    out = ROOT / "data" / f"continuum_refinement_{part.replace('-', '_')}.csv"
     df.to_csv(out, index=False)
     for case, g in df.groupby("case", sort=False):
         print(f"\n{case}")

@@ -33,7 +33,10 @@ Steady state. Summed from the free surface, the discrete balance of the cells is
 balance tau_f = tan(theta) p_f. Its residual is measured as the rate correction it calls for,
 max_f |tau_f - tan(theta) p_f| / (k_f gamma_char) with k_f = max(tau', tau / gamma_e) at the
 face: a bound on the velocity error relative to gamma_char H, whose round-off floor does not
-grow with the number of cells (the stress residual does: in a plug tau' ~ tau / gamma_r).
+grow with the number of cells (the stress residual does: in a plug tau' ~ tau / gamma_r). The
+march stops at a rate residual below ``MARCH_TOL`` (sweeps that stagnate at the round-off floor
+of the linear solves count as converged); the branch step below then solves the face balance
+to round-off, and the result must meet ``steady_tol``.
 
 Branch. Where the local law has several roots (stress ratio falling, then rising with the rate
 at fixed p) the solver holds the branch reached from rest at every face (:mod:`._branch`): after
@@ -62,9 +65,12 @@ from ..parameters import ParameterSet
 from ._branch import RestBranch
 from ._common import (ConvergenceError, NoSteadyStateError, Scales, check_integer, code_version,
                       number, scales)
-from ._local import _call, local_state, tau_at_pressure
+from ._local import _call, _p_floor, local_state, tau_at_pressure
 
 __all__ = ["ChuteResult", "solve_chute", "chute_setup", "velocity_from_rates"]
+
+#: Rate residual at which the pseudo-time march hands over to the face-balance fixed point.
+MARCH_TOL = 1e-6
 
 
 # ---------------------------------------------------------------------------------------------
@@ -233,7 +239,6 @@ def existence(params, tan_t, bond, p_max, g_reg, g_hi, theta_deg, g_hat_cos):
     eta_y = float(tau_at_pressure(p_max, np.array([max(g0, 1e-14)]), bond, params, None)[0]
                   ) / p_max
     ge = np.logspace(math.log10(max(g0, 1e-14)), math.log10(g_hi), 200)
-    from ._local import _p_floor
     ok = _p_floor(ge, bond, params) < p_max
     eta_curve = tau_at_pressure(p_max, ge[ok], bond, params, None) / p_max
     if tan_t <= eta_curve.min() and tan_t <= eta_y:
@@ -424,6 +429,7 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
         u_old = u.value.copy()
         phi_keep = phi_c.copy()
         converged = False
+        du_prev = math.inf
         for k in range(max_sweeps):
             try:
                 gf, tau_f, k_f, _, phi_used = update(u.value)
@@ -442,9 +448,13 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
             scale_u = max(np.max(np.abs(u.value)), 1e-300)
             if not np.all(np.isfinite(u.value)):
                 break
-            if du <= sweep_tol * scale_u:
+            # converged, or stagnating at the round-off floor of the linear solves (fine
+            # meshes under a stiff plug); the face balance is enforced exactly afterwards
+            if du <= sweep_tol * scale_u or (k >= 3 and du <= 1e-7 * scale_u
+                                             and du >= 0.5 * du_prev):
                 converged = True
                 break
+            du_prev = du
         if not converged:
             u.setValue(u_old)
             phi_c = phi_keep.copy()
@@ -456,12 +466,12 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
             continue
         if dt >= dt_max:
             res = steady_residual(u.value)
-            if res < steady_tol:
+            if res < MARCH_TOL:
                 break
         dt = min(dt * (8.0 if k <= 3 else 2.0), dt_max)
     else:
         raise ConvergenceError(f"chute: no steady state after {max_steps} pseudo-time steps "
-                               f"(last rate residual {res:.2e}, tolerance {steady_tol:g})")
+                               f"(last rate residual {res:.2e}, tolerance {MARCH_TOL:g})")
 
     # the branch reached from rest at every face: smallest root at the face pressure, phi and
     # p iterated to consistency (the face balance decouples the faces once phi is known)
@@ -487,7 +497,7 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     uval = np.cumsum(gfr * dx) - 0.5 * gfr[0] * dx
     u.setValue(uval)
     res = steady_residual(uval)
-    if not res < max(steady_tol, 1e-9):
+    if not res < steady_tol:
         raise ConvergenceError(f"chute: the state on the branch from rest has rate residual "
                                f"{res:.2e} (tolerance {steady_tol:g})")
 
