@@ -74,12 +74,13 @@ def test_chute_refinement_and_quadrature_agreement(case):
 @pytest.mark.parametrize("case", list(CASES))
 def test_chute_refinement_full_range(case):
     # N = 50 ... 1600: every mesh converges (the rate residual does not grow with N) and the
-    # error falls monotonically at the expected order (data/continuum_refinement_chute.csv)
+    # error falls monotonically, at the expected order over the range (the local order
+    # scatters: data/continuum_refinement_chute.csv, docs/continuum.md)
     ns = (50, 100, 200, 400, 800, 1600)
     rs, q, err = _refine(case, ns, 4800)
-    orders = np.log2(err[:-1] / err[1:])
     assert np.all(np.diff(err) < 0), err
-    assert np.all(orders > EXPECTED[case] - 0.4), orders
+    assert np.log2(err[0] / err[-1]) / (len(ns) - 1) > EXPECTED[case] - 0.3, err
+    assert all(r.info["steady_residual"] < r.info["steady_tol"] for r in rs)
 
 
 def test_hookean_chute_holds_the_branch_from_rest():

@@ -67,7 +67,7 @@ from ._common import (ConvergenceError, NoSteadyStateError, Scales, check_intege
                       number, scales)
 from ._local import _call, _p_floor, local_state, tau_at_pressure
 
-__all__ = ["ChuteResult", "solve_chute", "chute_setup", "velocity_from_rates"]
+__all__ = ["ChuteResult", "solve_chute", "chute_setup", "velocity_from_rates", "fold_height"]
 
 #: Rate residual at which the pseudo-time march hands over to the face-balance fixed point.
 MARCH_TOL = 1e-6
@@ -132,7 +132,7 @@ class ChuteResult:
 
         The crossing is located in pressure, on the local law (:meth:`RestBranch.crossing`),
         between the two points of ``z`` that bracket it, and placed in z by linear interpolation
-        of p: second order in the point spacing also where the rate jumps at a fold.
+        of p, or, where the rate jumps at a fold (p has a kink there), by :func:`fold_height`.
         """
         g = np.abs(self.gamma_hat)
         level = threshold * g.max()
@@ -145,11 +145,15 @@ class ChuteResult:
         za, zb = self.z_hat[top], self.z_hat[top + 1]
         pa, pb = self.p_hat[top], self.p_hat[top + 1]
         if self.branch is not None:
-            ps, _, _ = self.branch.crossing(pb, pa, level, rtol=1e-8)
-            frac = (pa - ps) / (pa - pb)
+            ps, jump, _ = self.branch.crossing(pb, pa, level, rtol=1e-8)
+            if jump:
+                g_cos = self.info["g_hat"] * math.cos(math.radians(self.info["theta_deg"]))
+                zs = min(max(fold_height(za, pa, self.phi[top], ps, g_cos), za), zb)
+            else:
+                zs = za + (pa - ps) / (pa - pb) * (zb - za)
         else:
-            frac = (g[top] - level) / (g[top] - g[top + 1])
-        z_edge = (za + frac * (zb - za)) * self.scales.length
+            zs = za + (g[top] - level) / (g[top] - g[top + 1]) * (zb - za)
+        z_edge = zs * self.scales.length
         return float(self.depth - z_edge)
 
     def to_frame(self):
@@ -260,11 +264,19 @@ def existence(params, tan_t, bond, p_max, g_reg, g_hi, theta_deg, g_hat_cos):
                 depth_scaled=p / g_hat_cos)
 
 
-def velocity_from_rates(z: np.ndarray, p: np.ndarray, g: np.ndarray,
-                        branch: RestBranch) -> tuple[np.ndarray, list]:
-    """u at the points z (from u(z[0]) = 0): trapezoid rule of the point rates g, with each rate
-    jump (a fold of the local law, :meth:`RestBranch.crossing`) placed where the linearly
-    interpolated pressure p reaches the fold, and the rate taken constant on either side.
+def fold_height(za: float, pa: float, phia: float, p_fold: float, g_cos: float) -> float:
+    """Height where the pressure reaches ``p_fold``, extrapolated from the point (za, pa) with
+    the local slope dp/dz = -g cos(theta) phi(za) (p has a kink where phi jumps at a fold, so
+    interpolating across it would be first order in the point spacing)."""
+    return za + (pa - p_fold) / (g_cos * phia)
+
+
+def velocity_from_rates(z: np.ndarray, p: np.ndarray, g: np.ndarray, phi: np.ndarray,
+                        g_cos: float, branch: RestBranch) -> tuple[np.ndarray, list]:
+    """u at the points z (from u(z[0]) = 0): trapezoid rule of the point rates g, except across a
+    rate jump (a fold of the local law, :meth:`RestBranch.crossing`): the jump is placed with
+    :func:`fold_height` from the deeper point, and each side is integrated with the trapezoid
+    rule up to the rate on its own branch at the fold.
 
     Returns (u, jumps) with jumps a list of the heights of the rate jumps found."""
     du = 0.5 * (g[1:] + g[:-1]) * np.diff(z)
@@ -277,11 +289,14 @@ def velocity_from_rates(z: np.ndarray, p: np.ndarray, g: np.ndarray,
         _, jump, (pa, pb) = branch.crossing(p[lo_i], p[hi_i], level, rtol=1e-4)
         if not jump:            # a steep but continuous rise: the trapezoid rule holds
             continue
-        ps, jump, _ = branch.crossing(pa, pb, level, rtol=1e-9)
+        ps, jump, (pa, pb) = branch.crossing(pa, pb, level, rtol=1e-9)
         if not jump:
             continue
-        zs = z[k] + (p[k] - ps) / (p[k] - p[k + 1]) * (z[k + 1] - z[k])
-        du[k] = g[k] * (zs - z[k]) + g[k + 1] * (z[k + 1] - zs)
+        g_slow, g_fast = branch.rate(np.array([pa, pb]))
+        zs = min(max(fold_height(z[k], p[k], phi[k], ps, g_cos), z[k]), z[k + 1])
+        g_at = {lo_i: g_slow, hi_i: g_fast}
+        du[k] = 0.5 * (g[k] + g_at[k]) * (zs - z[k]) + 0.5 * (g[k + 1] + g_at[k + 1]) * (
+            z[k + 1] - zs)
         jumps.append(float(zs))
     return np.concatenate([[0.0], np.cumsum(du)]), jumps
 
@@ -478,6 +493,7 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     gf_march = np.empty(n)
     gf_march[1:] = np.diff(u.value) / dx
     gf_march[0] = u.value[0] / (0.5 * dx)
+    folds = {}
     for it in range(60):
         pf = faces_p(phi_c)
         gfr = branch.rate(pf[:-1])
@@ -487,7 +503,24 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
         ge = gfr if g_reg is None else np.hypot(gfr, g_reg)
         phi_f = _call(closures.volume_fraction, pf[:-1], ge, bond, params, check=False)
         phi_f = np.concatenate([phi_f, [2.0 * phi_f[-1] - phi_f[-2]]])
-        new = np.clip(0.5 * (phi_f[:-1] + phi_f[1:]), 1e-3, closures.PHI_MAX - 1e-6)
+        new = 0.5 * (phi_f[:-1] + phi_f[1:])
+        # a cell holding a rate jump (a fold): phi jumps inside it; its weight is split at the
+        # fold height instead of averaging the faces (which is first order in the cell size)
+        for i in np.nonzero(np.maximum(gfr[1:], gfr[:-1]) > 30.0 * np.minimum(gfr[1:],
+                                                                               gfr[:-1]))[0]:
+            key = (int(i), float(pf[i + 1]), float(pf[i]))
+            if int(i) not in folds:
+                lo_p, hi_p = (pf[i + 1], pf[i]) if gfr[i] > gfr[i + 1] else (pf[i], pf[i + 1])
+                lvl = math.sqrt(gfr[i] * gfr[i + 1])
+                ps, jump, _ = branch.crossing(lo_p, hi_p, lvl, rtol=1e-4)
+                if jump:
+                    ps, jump, _ = branch.crossing(lo_p, hi_p, lvl, rtol=1e-9)
+                folds[int(i)] = ps if jump else None
+            ps = folds[int(i)]
+            if ps is not None and key[1] < ps < key[2]:
+                zs = min(max(fold_height(0.0, pf[i], phi_f[i], ps, g_hat * c), 0.0), dx)
+                new[i] = (phi_f[i] * zs + phi_f[i + 1] * (dx - zs)) / dx
+        new = np.clip(new, 1e-3, closures.PHI_MAX - 1e-6)
         change = float(np.max(np.abs(new - phi_c)))
         phi_c = new
         if change < 1e-14:
@@ -496,7 +529,9 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
                                  + 1e-6 * np.max(gfr)))
     uval = np.cumsum(gfr * dx) - 0.5 * gfr[0] * dx
     u.setValue(uval)
-    res = steady_residual(uval)
+    phi_keep = phi_c.copy()
+    res = steady_residual(uval)          # the face balance with this phi (update() re-averages)
+    phi_c = phi_keep
     if not res < steady_tol:
         raise ConvergenceError(f"chute: the state on the branch from rest has rate residual "
                                f"{res:.2e} (tolerance {steady_tol:g})")
@@ -512,7 +547,9 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     pn[0::2], pn[1::2] = pf[:-1], pc
     gn = np.empty(2 * n)
     gn[0::2], gn[1::2] = gfr, gc
-    un, jumps = velocity_from_rates(zn, pn, gn, branch)
+    phin = np.empty(2 * n)
+    phin[0::2], phin[1::2] = phi_f[:-1], phi_pt
+    un, jumps = velocity_from_rates(zn, pn, gn, phin, g_hat * c, branch)
     u_c = un[1::2]
     u_surf = u_c[-1] + _top_increment(pc[-1], gc[-1], 0.5 * dx, branch, g_hat * c, bond,
                                       params, g_reg)
