@@ -324,3 +324,22 @@ def test_monotone_flow_curve_expects_no_bands():
     r = solve_plane_shear_scaled(PS, gap_hat=40.0, gamma_mean=1e-4, bond=0.0, p_hat=1e-4,
                                  n_cells=16)
     assert r.info["bands_expected"] is False and r.info["steady_reason"] == "homogeneous"
+
+
+@pytest.mark.parametrize("cmd", ["plane-shear", "chute"])
+def test_cli_checks_the_csv_destination_before_solving(cmd, tmp_path, capsys, monkeypatch):
+    # a --csv path in a missing folder is refused (exit 2, one line on stderr) before the solve
+    import cohesive_rheology.continuum as cont
+    from cohesive_rheology.cli import main
+
+    def no_solve(*a, **k):
+        raise AssertionError("solved before checking the destination")
+
+    monkeypatch.setattr(cont, "solve_plane_shear", no_solve)
+    monkeypatch.setattr(cont, "solve_chute", no_solve)
+    common = ["--diameter", "1e-3", "--density", "2500", "--stiffness", "1e7", "--cells", "20",
+              "--csv", str(tmp_path / "missing" / "out.csv")]
+    extra = (["--gap", "0.04", "--wall-speed", "0.0253", "--normal-stress", "1000"]
+             if cmd == "plane-shear" else ["--theta", "24", "--depth", "0.02"])
+    rc = main([cmd, *extra, *common])
+    assert rc == 2 and "does not exist" in capsys.readouterr().err

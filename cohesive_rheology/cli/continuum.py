@@ -24,11 +24,29 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=cmd_chute)
 
 
+def _check_destination(path: str | None) -> None:
+    """Refuse an output path whose folder is missing or not writable, before any work."""
+    import os
+    from pathlib import Path
+
+    if path is None:
+        return
+    target = Path(path)
+    folder = target.parent if str(target.parent) else Path(".")
+    if target.is_dir():
+        raise ValueError(f"--csv {path}: is a folder; give a file name")
+    if not folder.is_dir():
+        raise ValueError(f"--csv {path}: the folder {folder} does not exist (create it first)")
+    if not os.access(folder, os.W_OK):
+        raise ValueError(f"--csv {path}: the folder {folder} is not writable")
+
+
 def cmd_chute(args: argparse.Namespace) -> int:
     """Solve the steady chute profile; exit status 3 when no steady state exists."""
     from ..continuum import NoSteadyStateError, solve_chute
     from ..parameters import parameter_set
 
+    _check_destination(args.csv)
     ps = parameter_set(args.set, mu=args.mu)
     try:
         r = solve_chute(ps, theta_deg=args.theta, depth=args.depth, diameter=args.diameter,
@@ -78,6 +96,7 @@ def cmd_plane_shear(args: argparse.Namespace) -> int:
     from ..continuum import ConvergenceError, solve_plane_shear
     from ..parameters import parameter_set
 
+    _check_destination(args.csv)
     ps = parameter_set(args.set, mu=args.mu)
     if args.alpha4 is not None:
         ps = dataclasses.replace(ps, alpha_4=args.alpha4,
