@@ -43,7 +43,9 @@ at fixed p) the solver holds the branch reached from rest at every face (:mod:`.
 the march the face rates are set to the smallest root at the face pressure and phi, p are
 iterated to consistency (a fixed point of the face balance, which decouples the faces once phi
 is known). ``info['branch']`` says so and ``info['branch_faces_moved']`` counts the faces the
-march had left on another root.
+march had left on another root. Where the creeping root ends (a fold) the rate and phi jump
+inside one cell: that cell's weight is split at the fold height (:func:`fold_height`) instead
+of averaging its faces, which would be first order in the cell size.
 
 Reported fields: point values at the cell centres ``z`` (see :class:`ChuteResult`). A problem
 without a steady state raises :class:`NoSteadyStateError`; a failed march
