@@ -370,16 +370,12 @@ class _NewtonFiPy:
 
 def _bands_expected(params, P, gm, bond, g_reg) -> tuple[bool, float]:
     """Whether the homogeneous state at (P, gm) bands: the flow curve at fixed pressure falls
-    there, d tau/d gamma < 0 (:func:`cohesive_rheology.closures.well_posedness` where
-    available, else the same slope from the local law's analytic tangent)."""
+    there, d tau/d gamma < 0 (:func:`cohesive_rheology.closures.well_posedness`, ``slope``)."""
     ge = gm if g_reg is None else math.hypot(gm, g_reg)
     two = np.array([ge, ge])
-    wp = getattr(closures, "well_posedness", None)
-    if wp is not None:
-        phi = _call(closures.volume_fraction, P, two, bond, params, check=False)
-        slope = float(np.asarray(wp(phi, two, bond, params, check=False).slope)[0])
-    else:
-        slope = float(local_state(np.full(2, P), two, bond, params, None).dtau[0])
+    phi = _call(closures.volume_fraction, P, two, bond, params, check=False)
+    slope = float(np.asarray(closures.well_posedness(phi, two, bond, params, check=False)
+                             .slope)[0])
     return bool(slope < 0.0), slope
 
 
