@@ -76,8 +76,9 @@ def test_banded_steady_state_invariants(banded50):
     assert r.info["steady_reason"] == "banded"
     # momentum balance at steady state: uniform S (relative spread below steady_tol)
     assert np.ptp(r.s_hat) / np.mean(r.s_hat) < 1e-8
-    # walls: u = 0 at z = 0 (construction) and u = U at z = H (conservation of int gamma dz)
-    assert r.info["u_top_hat"] == pytest.approx(gm * H, rel=1e-10)
+    # walls: u = 0 at z = 0 (construction) and u = U at z = H (conservation of int gamma dz, to
+    # the round-off of the linear solves summed over the ~1e3 implicit steps)
+    assert r.info["u_top_hat"] == pytest.approx(gm * H, rel=1e-9)
     assert r.u_hat[0] == pytest.approx(0.5 * r.gamma_hat[0] * H / 50, rel=1e-12)
     # what is returned is linearly stable, while the homogeneous state it came from is not
     assert r.info["max_growth_rate"] < 0
