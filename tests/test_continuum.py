@@ -1,4 +1,5 @@
-"""Continuum solvers: verification against exact / semi-analytic solutions (docs/continuum.md)."""
+"""Continuum solvers: verification against exact / semi-analytic solutions
+(docs/validation/continuum.md)."""
 
 import dataclasses
 import math
@@ -102,8 +103,8 @@ def test_result_frame_and_plot():
 
 
 def test_hertz_flow_curve_fixed_phi_is_monotone():
-    # finding reported in docs/continuum.md: with alpha_4 = 3 (Sec. VI) tau(gamma) at fixed phi
-    # is monotone (the cohesive decay sets in where inertial stresses already dominate)
+    # finding reported in docs/validation/continuum.md: with alpha_4 = 3 (Sec. VI) tau(gamma) at
+    # fixed phi is monotone (the cohesive decay sets in where inertial stresses already dominate)
     g = np.geomspace(1e-8, 1e-2, 400)
     for phi in (0.50, 0.55, 0.60):
         tau, _ = flow_curve(PS, g, 1e-5, phi=phi)
@@ -152,7 +153,7 @@ def test_plane_shear_nonconvergence_raises():
 
 
 def test_regularisation_harmless_in_cohesive_chute():
-    # plug creep ~ gamma_r: changing gamma_r by 3x moves u by < 1e-4 (docs/continuum.md)
+    # plug creep ~ gamma_r: changing gamma_r by 3x moves u by < 1e-4 (docs/validation/continuum.md)
     kw = {**KW, "theta_deg": 20.0}
     a = solve_chute(PS, bond=4e-6, n_cells=100, regularization=1e-6, **kw)
     b = solve_chute(PS, bond=4e-6, n_cells=100, regularization=3e-6, **kw)

@@ -5,7 +5,7 @@ discrete residual; uniform stress and the wall velocities at steady state; the e
 (Maxwell) stress selected by the gradient term; linear stability of what is returned; the mass
 constraint of the fixed-mean-phi mode; the local volume fraction of the imposed-load mode; the
 regularisation effect; mesh convergence of the gradient model (slow) and the mesh dependence of
-the local model. Numbers: docs/continuum.md.
+the local model. Numbers: docs/validation/continuum.md.
 """
 
 import dataclasses
@@ -33,7 +33,8 @@ from cohesive_rheology.continuum.plane_shear import (  # noqa: E402
 
 PS = cr.parameter_set("hertz-vdw", mu=0.1)
 PS4 = dataclasses.replace(PS, alpha_4=0.1, name="hertz-vdw mu=0.1 alpha_4=0.1 (modified)")
-# demonstration state (docs/continuum.md): Bo* = 1e-5, p = 0.68 Bo*, U/H = 2e-4, H = 100 d
+# demonstration state (docs/validation/continuum.md): Bo* = 1e-5, p = 0.68 Bo*, U/H = 2e-4,
+# H = 100 d
 BAND = dict(gap_hat=100.0, gamma_mean=2e-4, bond=1e-5, p_hat=6.8e-6)
 
 
@@ -167,9 +168,9 @@ def test_local_model_interface_follows_the_mesh():
 
 @pytest.mark.slow
 def test_gradient_model_band_converges_under_refinement(banded50):
-    # xi = 2 d, N = 50, 100, 200. Measured (docs/continuum.md): flowing width 40.109, 40.081,
-    # 40.080 d; max|u - u_800|/U 4.3e-4, 9.2e-5, 2.0e-5 (order ~2.2). Require: successive width
-    # differences shrink at least 4x (second order), |w_200 - w_100| < 0.01 d, the velocity
+    # xi = 2 d, N = 50, 100, 200. Measured (docs/validation/continuum.md): flowing width 40.109,
+    # 40.081, 40.080 d; max|u - u_800|/U 4.3e-4, 9.2e-5, 2.0e-5 (order ~2.2). Require: successive
+    # width differences shrink at least 4x (second order), |w_200 - w_100| < 0.01 d, the velocity
     # profile converges at order >= 1.5 (against N = 200), S to 1e-5 between 100 and 200.
     rs = [banded50] + [solve_plane_shear_scaled(PS4, xi_d=2.0, n_cells=n, **BAND)
                        for n in (100, 200)]

@@ -1,9 +1,9 @@
 """Chute solver under refinement, on the branch reached from rest, against its quadrature.
 
-Three cases (docs/continuum.md, "Refinement"): noncohesive (hertz-vdw, 24 deg), Hertz cohesive
-(hertz-vdw, Bo* = 4e-6, 20 deg: a creeping plug) and Hookean cohesive (hookean-vdw mu = 0.1,
-Bo* = 4e-6, 20 deg: the stress ratio at fixed p falls, then rises with the rate, so the rate
-jumps at the yield depth). The reference is ``chute_quadrature`` of the same regularised model.
+Three cases (docs/validation/continuum.md, "Refinement"): noncohesive (hertz-vdw, 24 deg), Hertz
+cohesive (hertz-vdw, Bo* = 4e-6, 20 deg: a creeping plug) and Hookean cohesive (hookean-vdw,
+mu = 0.1, Bo* = 4e-6, 20 deg: the stress ratio at fixed p falls, then rises with the rate, so the
+rate jumps at the yield depth). The reference is ``chute_quadrature`` of the same regularised model.
 """
 
 import math
@@ -75,7 +75,7 @@ def test_chute_refinement_and_quadrature_agreement(case):
 def test_chute_refinement_full_range(case):
     # N = 50 ... 1600: every mesh converges (the rate residual does not grow with N) and the
     # error falls monotonically, at the expected order over the range (the local order
-    # scatters: data/continuum_refinement_chute.csv, docs/continuum.md)
+    # scatters: data/continuum_refinement_chute.csv, docs/validation/continuum.md)
     ns = (50, 100, 200, 400, 800, 1600)
     rs, q, err = _refine(case, ns, 4800)
     assert np.all(np.diff(err) < 0), err

@@ -1,4 +1,4 @@
-"""Mesh refinement of the continuum solvers (docs/continuum.md, "Refinement").
+"""Mesh refinement of the continuum solvers (docs/validation/continuum.md, "Refinement").
 
 Chute (``chute``): ``solve_chute`` at N = 50 ... 1600 cells for three cases, each against
 ``chute_quadrature`` of the same model at the same points (n_nodes = 4800); error = max |u - u_q|

@@ -342,8 +342,8 @@ def solve_chute(params: ParameterSet, *, theta_deg: float, depth: float, diamete
     sweep_tol : float
         Relative velocity update at which the sweeps of a step stop.
     steady_tol : float
-        Steady state: the rate residual max |tau_f - tan(theta) p_f| / (k_f gamma_char) (see
-        the module docstring) below this.
+        Steady state: the rate residual ``max |tau_f - tan(theta) p_f| / (k_f gamma_char)``
+        (see the module docstring) below this.
     max_steps, max_sweeps : int
         Limits of the pseudo-time march and of the sweeps per step.
     check_existence : bool

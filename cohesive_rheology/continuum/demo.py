@@ -24,8 +24,8 @@ def run_demo(outdir: Path, *, n_cells: int = 100) -> list[Path]:
        profiles with the near-surface plug, against the yield-criterion plug depth.
     2. Plane shear at imposed load p = 0.68 Bo* (Bo* = 1e-5) with the Table I (Hookean) value
        alpha_4 = 0.1 (with the Sec. VI value alpha_4 = 3 the flow curve is monotone, see
-       docs/continuum.md): the fixed-pressure flow curve with the equal-area stress, and the
-       **steady** banded state reached by time integration from a perturbed homogeneous start
+       docs/validation/continuum.md): the fixed-pressure flow curve with the equal-area stress, and
+       the **steady** banded state reached by time integration from a perturbed homogeneous start
        (H = 100 d, U/H = 2e-4, xi = 2 d, ``n_cells`` cells; ~15-30 s). A run that does not reach
        a steady, linearly stable state raises :class:`ConvergenceError` (never plotted as one).
     """
