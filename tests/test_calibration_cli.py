@@ -44,7 +44,8 @@ def test_sweep_dry_run_then_calibrate(tmp_path, capsys):
     assert "15 already done" in capsys.readouterr().out
     fit = tmp_path / "fit.json"
     rows = tmp_path / "rows.csv"
-    args = p.parse_args(["calibrate", str(out), "--set", "hertz-vdw", "--mu", "0.1",
+    args = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+                         "--set", "hertz-vdw", "--mu", "0.1",
                          "--steps", "inertial", "--out", str(fit), "--rows", str(rows),
                          "--table"])
     assert args.func(args) == 0
@@ -64,7 +65,8 @@ def test_calibrate_reports_missing_data(tmp_path, capsys):
     a = p.parse_args(["sweep", str(toml), "--dry-run", "--workers", "0", "--no-progress",
                       "--output", str(out)])
     a.func(a)
-    a = p.parse_args(["calibrate", str(out), "--set", "hertz-vdw", "--steps", "inertial"])
+    a = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+                         "--set", "hertz-vdw", "--steps", "inertial"])
     assert a.func(a) == 2
     err = capsys.readouterr().err
     assert "phi_c, chi, alpha_inert" in err and "--skip-missing" in err

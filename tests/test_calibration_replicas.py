@@ -312,7 +312,8 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
     fits = {}
     for tag, extra in (("pooled", []), ("single", ["--no-pool-seeds", "--seed-error", "off"])):
         f = tmp_path / f"{tag}.json"
-        args = p.parse_args(["calibrate", str(out), "--steps", "inertial", "--out", str(f),
+        args = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+                         "--steps", "inertial", "--out", str(f),
                              *extra])
         assert args.func(args) == 0
         fits[tag] = json.loads(f.read_text())
@@ -325,7 +326,8 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
     # the 1/N scaling of the seed part is on by default and can be switched off
     assert fits["pooled"]["options"]["seed_scale_with_n"] is True
     f = tmp_path / "unscaled.json"
-    args = p.parse_args(["calibrate", str(out), "--steps", "inertial", "--out", str(f),
+    args = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+                         "--steps", "inertial", "--out", str(f),
                          "--no-seed-scale-with-n"])
     assert args.func(args) == 0
     assert json.loads(f.read_text())["options"]["seed_scale_with_n"] is False

@@ -39,7 +39,7 @@ from types import ModuleType
 
 from .. import __version__
 
-__all__ = ["main", "build_parser", "command_groups"]
+__all__ = ["main", "build_parser", "command_groups", "USER_ERRORS"]
 
 
 def command_groups() -> list[ModuleType]:
@@ -89,8 +89,9 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        Exit status: 0 on success, 2 for bad input (the error printed to stderr), or the
-        command's own status.
+        Exit status: 0 on success, 2 for a user error (bad value, missing or unreadable file,
+        bad TOML, unreachable scheduler, an output another sweep holds: one line on stderr, no
+        traceback), or the command's own status.
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -99,6 +100,18 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     try:
         return int(args.func(args) or 0)
-    except (ValueError, LookupError) as exc:
-        print(f"cohesive-rheology {args.command}: error: {exc}", file=sys.stderr)
+    except BrokenPipeError:  # output piped into head & co.
+        sys.stderr.close()
+        return 0
+    except USER_ERRORS as exc:
+        msg = " ".join(str(exc).split()) or type(exc).__name__
+        if isinstance(exc, OSError) and exc.filename and str(exc.filename) not in msg:
+            msg += f": {exc.filename}"
+        print(f"cohesive-rheology {args.command}: error: {msg}", file=sys.stderr)
         return 2
+
+
+#: Exceptions that :func:`main` reports as a user error (exit status 2): bad values
+#: (ValueError, including TOML syntax errors), unknown names (LookupError), files and network
+#: (OSError: missing file, permission, a scheduler that does not answer), a locked sweep output.
+USER_ERRORS: tuple[type[BaseException], ...] = (ValueError, LookupError, OSError)

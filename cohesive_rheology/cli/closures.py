@@ -8,18 +8,31 @@ __all__ = ["register", "cmd_params", "cmd_eval", "ORDER"]
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``params`` and ``eval`` to the subcommands of ``cohesive-rheology``."""
-    p = subparsers.add_parser("params", help="list parameter sets and their provenance")
+    p = subparsers.add_parser("params", help="list parameter sets and their provenance",
+                              description="List the parameter sets and whether each is "
+                                          "complete, or one set (--set, --mu) with the source "
+                                          "and uncertainty of every value.")
     p.add_argument("--set", help="one set: hookean-vdw, hertz-vdw or hookean-rognon")
-    p.add_argument("--mu", type=float, default=0.1, help="friction coefficient (default 0.1)")
+    p.add_argument("--mu", type=float, default=None,
+                   help="friction coefficient of the --set (default 0.1; needs --set)")
     p.add_argument("--markdown", action="store_true",
                    help="print the documentation table (docs/parameters.md)")
     p.set_defaults(func=cmd_params)
 
-    p = subparsers.add_parser("eval", help="evaluate the closures at one state point")
+    p = subparsers.add_parser("eval", help="evaluate the closures at one state point",
+                              description="Print the pressure (p d/k Hookean, p/k Hertz), "
+                                          "stress ratio, shear stress, inertial number and "
+                                          "regime of the closures at one state point.")
     p.add_argument("phi", type=float, help="volume fraction")
-    p.add_argument("gamma_hat", type=float, help="scaled shear rate")
-    p.add_argument("bond", type=float, nargs="?", default=0.0, help="Bo* (default 0)")
-    p.add_argument("--set", default="hertz-vdw", help="parameter set (default hertz-vdw)")
+    p.add_argument("gamma_hat", type=float,
+                   help="scaled shear rate gamma_hat = gamma_dot d / sqrt(k / (rho_s d)) "
+                        "(Hookean) or gamma_dot d / sqrt(k / rho_s) (Hertz), dimensionless")
+    p.add_argument("bond", type=float, nargs="?", default=0.0,
+                   help="scaled Bond number Bo* (cohesion / stiffness, dimensionless; "
+                        "default 0)")
+    p.add_argument("--set", default="hertz-vdw",
+                   help="parameter set: hookean-vdw, hertz-vdw or hookean-rognon "
+                        "(default hertz-vdw)")
     p.add_argument("--mu", type=float, default=0.1, help="friction coefficient (default 0.1)")
     p.set_defaults(func=cmd_eval)
 
@@ -28,11 +41,16 @@ def cmd_params(args: argparse.Namespace) -> int:
     """List the parameter sets, one set with the source of each value, or the docs table."""
     from ..parameters import PARAMETER_SETS, parameter_set, parameter_table_markdown
 
+    if args.mu is not None and not args.set:
+        raise ValueError("--mu selects the friction of one set: give --set too (without "
+                         "--set every set is listed at every mu)")
+    if args.markdown and (args.set or args.mu is not None):
+        raise ValueError("--markdown prints the whole table: leave out --set and --mu")
     if args.markdown:
         print(parameter_table_markdown())
         return 0
     if args.set:
-        ps = parameter_set(args.set, args.mu)
+        ps = parameter_set(args.set, 0.1 if args.mu is None else args.mu)
         print(f"{ps.name}, mu = {ps.mu:g}: " + ("complete" if ps.complete else
                                                "missing " + ", ".join(ps.missing_names)))
         for name, value in ps.to_dict().items():

@@ -4,23 +4,38 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 
 __all__ = ["register", "cmd_chute", "cmd_plane_shear", "ORDER"]
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``plane-shear`` and ``chute`` to the subcommands of ``cohesive-rheology``."""
     _add_plane_shear(subparsers)
-    p = subparsers.add_parser("chute", help="steady chute profile (FiPy continuum solver)")
-    p.add_argument("--set", default="hertz-vdw")
-    p.add_argument("--mu", type=float, default=0.1)
+    p = subparsers.add_parser(
+        "chute", help="steady chute profile (FiPy continuum solver)",
+        description="Solve the steady, fully developed flow of a cohesive granular layer down "
+                    "an inclined plane (closures of the chosen set, SI units) and print the "
+                    "surface velocity and plug depth.  Exit status 3 when no steady state "
+                    "exists (the verdict on stderr), 2 for bad input.")
+    p.add_argument("--set", default="hertz-vdw",
+                   help="parameter set: hookean-vdw, hertz-vdw or hookean-rognon "
+                        "(default hertz-vdw)")
+    p.add_argument("--mu", type=float, default=0.1,
+                   help="friction coefficient mu of the set (default 0.1)")
     p.add_argument("--theta", type=float, required=True, help="inclination [deg]")
     p.add_argument("--depth", type=float, required=True, help="layer depth [m]")
-    p.add_argument("--diameter", type=float, required=True, help="[m]")
-    p.add_argument("--density", type=float, required=True, help="[kg/m^3]")
-    p.add_argument("--stiffness", type=float, required=True, help="[Pa] Hertz, [N/m] Hookean")
-    p.add_argument("--bond", type=float, default=0.0)
-    p.add_argument("--cells", type=int, default=200)
-    p.add_argument("--csv", default=None, help="write the profile here")
+    p.add_argument("--diameter", type=float, required=True, help="particle diameter d [m]")
+    p.add_argument("--density", type=float, required=True,
+                   help="particle material density rho_s [kg/m^3]")
+    p.add_argument("--stiffness", type=float, required=True,
+                   help="contact stiffness k: [Pa] for a Hertz set, [N/m] for a Hookean set")
+    p.add_argument("--bond", type=float, default=0.0,
+                   help="scaled Bond number Bo* (dimensionless, default 0: no cohesion)")
+    p.add_argument("--cells", type=int, default=200,
+                   help="finite-volume cells across the depth (default 200)")
+    p.add_argument("--csv", default=None,
+                   help="write the profile (z [m], velocity [m/s], phi, pressure [Pa], shear "
+                        "rate [1/s]) to this CSV file")
     p.set_defaults(func=cmd_chute)
 
 
@@ -53,7 +68,7 @@ def cmd_chute(args: argparse.Namespace) -> int:
                         density=args.density, stiffness=args.stiffness, bond=args.bond,
                         n_cells=args.cells)
     except NoSteadyStateError as e:
-        print(f"no steady state ({e.reason}): {e}")
+        print(f"no steady state ({e.reason}): {e}", file=sys.stderr)
         return 3
     print(f"surface velocity {r.surface_velocity:.6g} m/s, plug depth {r.plug_depth():.4g} m, "
           f"{r.info['n_cells']} cells, {r.info['wall_time_s']:.2f} s")
@@ -66,27 +81,44 @@ def _add_plane_shear(subparsers) -> None:
     p = subparsers.add_parser(
         "plane-shear",
         help="plane shear between walls from a perturbed homogeneous state to steady state "
-             "(FiPy, shear banding)")
-    p.add_argument("--set", default="hertz-vdw")
-    p.add_argument("--mu", type=float, default=0.1)
+             "(FiPy, shear banding)",
+        description="Integrate plane Couette shear of a cohesive granular layer between two "
+                    "walls (closures of the chosen set with a gradient term, SI units) from "
+                    "a perturbed homogeneous state to steady state, and report the selected "
+                    "stress and the shear bands.  Exit status 4 when the solve does not "
+                    "converge (the verdict on stderr), 2 for bad input.")
+    p.add_argument("--set", default="hertz-vdw",
+                   help="parameter set: hookean-vdw, hertz-vdw or hookean-rognon "
+                        "(default hertz-vdw)")
+    p.add_argument("--mu", type=float, default=0.1,
+                   help="friction coefficient mu of the set (default 0.1)")
     p.add_argument("--alpha4", type=float, default=None,
                    help="override alpha_4 (e.g. 0.1, the Table I value, for the banding demo)")
     p.add_argument("--gap", type=float, required=True, help="layer thickness H [m]")
     p.add_argument("--wall-speed", type=float, required=True, help="upper wall speed U [m/s]")
-    p.add_argument("--diameter", type=float, required=True, help="[m]")
-    p.add_argument("--density", type=float, required=True, help="[kg/m^3]")
-    p.add_argument("--stiffness", type=float, required=True, help="[Pa] Hertz, [N/m] Hookean")
-    p.add_argument("--bond", type=float, default=0.0, help="Bo*")
+    p.add_argument("--diameter", type=float, required=True, help="particle diameter d [m]")
+    p.add_argument("--density", type=float, required=True,
+                   help="particle material density rho_s [kg/m^3]")
+    p.add_argument("--stiffness", type=float, required=True,
+                   help="contact stiffness k: [Pa] for a Hertz set, [N/m] for a Hookean set")
+    p.add_argument("--bond", type=float, default=0.0,
+                   help="scaled Bond number Bo* (dimensionless, default 0: no cohesion)")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--normal-stress", type=float, help="imposed normal load [Pa]")
-    g.add_argument("--phi-mean", type=float, help="fixed mean volume fraction")
+    g.add_argument("--phi-mean", type=float,
+                   help="fixed mean volume fraction (dimensionless; instead of --normal-stress)")
     p.add_argument("--xi", type=float, default=2.0,
                    help="gradient length xi/d (0: purely local model); default 2")
-    p.add_argument("--cells", type=int, default=100)
+    p.add_argument("--cells", type=int, default=100,
+                   help="finite-volume cells across the gap (default 100)")
     p.add_argument("--regularization", type=float, default=1e-3,
-                   help="gamma_r/(U/H); 0 switches the regularisation off")
-    p.add_argument("--csv", default=None, help="write the profile here")
-    p.add_argument("--progress", action="store_true")
+                   help="regularisation rate gamma_r/(U/H), dimensionless (default 1e-3); 0 "
+                        "switches the regularisation off")
+    p.add_argument("--csv", default=None,
+                   help="write the steady profile (z [m], velocity [m/s], phi, pressure and "
+                        "stress [Pa], shear rate [1/s]) to this CSV file")
+    p.add_argument("--progress", action="store_true",
+                   help="show a tqdm bar of the time stepping on stderr")
     p.set_defaults(func=cmd_plane_shear)
 
 
@@ -110,7 +142,7 @@ def cmd_plane_shear(args: argparse.Namespace) -> int:
                               regularization=args.regularization or None,
                               progress=args.progress)
     except ConvergenceError as e:
-        print(f"not converged: {e}")
+        print(f"not converged: {e}", file=sys.stderr)
         return 4
     b = r.bands
     print(f"steady ({r.info['steady_reason']}) after strain {r.info['strain']:.4g}, "

@@ -19,9 +19,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("outdir", nargs="?", default="cohesive-rheology-demo",
                    help="output folder (default: ./cohesive-rheology-demo/)")
     p.add_argument("--skip-dem", action="store_true", help="leave out the DEM run")
-    p.add_argument("--data", default="data/dem",
-                   help="folder of DEM sweep CSVs drawn on the regime map (default: data/dem)")
+    p.add_argument("--data", default=None,
+                   help="folder of DEM sweep CSVs drawn on the regime map (default: data/dem "
+                        "when it exists); a folder that does not exist is refused")
     p.add_argument("--skip-continuum", action="store_true", help="leave out the continuum runs")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bars for the DEM runs (default: one tqdm bar per run, "
+                        "on stderr)")
     p.set_defaults(func=cmd_demo)
 
 
@@ -31,6 +35,13 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from ..figures import dem_figures, model_figures
     from ..parameters import complete_parameter_sets
 
+    if args.data is None:
+        data = Path("data/dem")
+    else:
+        data = Path(args.data)
+        if not data.is_dir():
+            raise ValueError(f"--data {args.data}: no such folder (give a folder of sweep "
+                             "CSVs, or leave --data out)")
     outdir = Path(args.outdir).resolve()
     outdir.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
@@ -43,14 +54,17 @@ def cmd_demo(args: argparse.Namespace) -> int:
         written += paths
         for p in paths:
             print(f"  model figure: {p}")
-        for p in dem_figures(ps, Path(args.data), outdir):
+        for p in dem_figures(ps, data, outdir):
             written.append(p)
-            print(f"  model with DEM points ({args.data}): {p}")
+            print(f"  model with DEM points ({data}): {p}")
     stages = []
     if not args.skip_dem:
         from ..dem.demo import run_demo as dem_demo
 
-        stages.append(("DEM run against the closure", dem_demo))
+        def dem_stage(out: Path) -> list[Path]:
+            return dem_demo(out, progress=not args.no_progress)
+
+        stages.append(("DEM run against the closure", dem_stage))
     if not args.skip_continuum:
         from ..continuum.demo import run_demo as continuum_demo
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 from pathlib import Path
 
 __all__ = ["register", "cmd_sweep", "ORDER"]
@@ -24,7 +25,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                    "data/dem/*.csv",
                               description="Run the scenes of a sweep (TOML) that its CSV does "
                                           "not hold yet, in parallel; a killed sweep resumes "
-                                          "where it stopped.")
+                                          "where it stopped.  Exit status 0 when every "
+                                          "scene is ok, 1 when any scene failed, 2 for bad "
+                                          "input or an output another sweep is writing.")
     p.add_argument("file", type=Path, help="sweep TOML file")
     p.add_argument("--output", type=Path, default=None, help="CSV (overrides the file)")
     p.add_argument("--workers", type=int, default=None,
@@ -33,7 +36,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="dask.distributed scheduler address, e.g. tcp://host:8786")
     p.add_argument("--engine", choices=("builtin", "lammps"), default=None,
                    help="override the engine of every scene")
-    p.add_argument("--retry-failed", action="store_true", help="rerun scenes recorded as failed")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="rerun scenes recorded as failed (an unreadable checkpoint has been "
+                        "moved aside: the scene starts afresh)")
     p.add_argument("--checkpoint-every", type=float, default=None,
                    help="seconds between checkpoints of a scene (builtin engine)")
     p.add_argument("--dry-run", action="store_true",
@@ -44,7 +49,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
-    """Run (or resume) a sweep from a TOML file."""
+    """Run (or resume) a sweep from a TOML file; 1 when any scene is not ok (listed on
+    stderr)."""
     from .. import sweep as sw
 
     s = sw.load_sweep(args.file, output=args.output)
@@ -73,8 +79,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
                        progress=not args.no_progress)
     print(rep)
     for k, why in rep.failures.items():
-        print(f"  failed {k}: {why}")
-    return 0
+        print(f"  failed {k}: {why}", file=sys.stderr)
+    return 1 if rep.failed else 0
 
 
 #: Place in the help listing of ``cohesive-rheology``.

@@ -43,7 +43,12 @@ of a grid.  One run's blocking error misses the seed-to-seed part of the scatter
 (``concurrent.futures.ProcessPoolExecutor``) or on a Dask cluster (``scheduler="tcp://..."``,
 needs the ``dask`` extra).  Only the parent process writes the CSV: after each scene it rewrites
 the whole file atomically (temporary file + ``os.replace``), so a kill at any moment leaves a
-valid CSV.  A rerun skips every scene whose key is in the CSV (``retry_failed=True`` reruns the
+valid CSV; while it runs it holds an exclusive lock on the CSV (:func:`output_lock`), so a
+second sweep writing the same file is refused, naming the holder.  A dry run
+(:func:`model_runner`, engine ``"model"``) and a DEM sweep never share a CSV: either refuses a
+file holding the other's rows.  Pool workers end when the sweep process dies, and a checkpoint
+is deleted only after its row is in the CSV, so a killed sweep resumes every unfinished scene.
+A rerun skips every scene whose key is in the CSV (``retry_failed=True`` reruns the
 failed ones); a scene that was interrupted resumes from its checkpoint
 (``<output stem>.checkpoints/<key>.npz``; the built-in engine writes it every
 ``checkpoint_every`` seconds).  On a Dask cluster the checkpoint folder must be on a file system
@@ -69,9 +74,11 @@ from __future__ import annotations
 import concurrent.futures as cf
 
 from .dryrun import model_runner
-from .run import BLOWUP_OVERLAP, SweepReport, classify, default_runner, run_point, run_sweep
+from .run import (BLOWUP_OVERLAP, MODEL_ENGINE, CorruptCheckpointError, SweepReport,
+                  check_checkpoint, classify, default_runner, run_point, run_sweep)
 from .spec import RUN_KEYS, Sweep, SweepPoint, grid, load_sweep, replicate
-from .store import PROVENANCE_COLUMNS, campaign_cost, read_results, write_results
+from .store import (PROVENANCE_COLUMNS, OutputLockedError, campaign_cost, output_lock,
+                    read_results, write_results)
 
 __all__ = [
     "SweepPoint",
@@ -91,4 +98,9 @@ __all__ = [
     "campaign_cost",
     "PROVENANCE_COLUMNS",
     "model_runner",
+    "MODEL_ENGINE",
+    "CorruptCheckpointError",
+    "check_checkpoint",
+    "OutputLockedError",
+    "output_lock",
 ]

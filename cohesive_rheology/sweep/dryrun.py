@@ -15,6 +15,7 @@ from typing import Any
 
 from ..closures import pressure, stress_ratio
 from ..parameters import parameter_set
+from .run import MODEL_ENGINE
 
 __all__ = ["model_runner"]
 
@@ -58,7 +59,12 @@ def model_runner(point, checkpoint: Path | None, *, params: str = "hertz-vdw", m
                shear_stress_err=0.01 * eta * p, stress_ratio=eta, stress_ratio_err=0.01 * eta,
                inertial_number=s.gamma_hat / math.sqrt(p), homogeneous=True,
                homogeneity_velocity=0.02, homogeneity_phi=0.01,
-               steps=1000, strain=point.strain, wall_time=0.001, engine="model",
+               steps=1000, strain=point.strain, wall_time=0.001, engine=MODEL_ENGINE,
                code_version="model", extra_max_overlap=0.001,
                extra_resumed_from_checkpoint=resumed)
     return row
+
+
+#: :func:`~cohesive_rheology.sweep.run_sweep` keeps the CSV of a runner with this attribute
+#: apart from DEM CSVs.
+model_runner.dry_run = True  # type: ignore[attr-defined]

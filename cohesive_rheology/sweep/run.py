@@ -8,7 +8,9 @@ import concurrent.futures as cf
 import datetime as _dt
 import math
 import os
+import shutil
 import socket
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,10 +18,41 @@ from typing import Any, Callable, Mapping
 
 from ..provenance import code_version
 from .spec import Sweep, SweepPoint
-from .store import read_results, write_results
+from .store import output_lock, read_results, write_results
 
 __all__ = ["run_sweep", "run_point", "SweepReport", "default_runner", "classify",
-           "BLOWUP_OVERLAP"]
+           "BLOWUP_OVERLAP", "CorruptCheckpointError", "MODEL_ENGINE", "check_checkpoint"]
+
+#: The ``engine`` column of the rows of a dry run (:func:`~.dryrun.model_runner`): closure
+#: values, never DEM data.
+MODEL_ENGINE = "model"
+
+
+class CorruptCheckpointError(ValueError):
+    """A scene's checkpoint cannot be read (truncated, not an npz archive, bad metadata)."""
+
+
+def check_checkpoint(path: Path) -> None:
+    """Read every array and the metadata of the built-in engine's checkpoint ``path``.
+
+    Raises
+    ------
+    CorruptCheckpointError
+        The file cannot be read; the message names it and the remedy.
+    """
+    import json
+    import zipfile
+
+    import numpy as np
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            for k in z.files:
+                z[k]
+            json.loads(str(z["meta"]))
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        raise CorruptCheckpointError(
+            f"checkpoint {path} is unreadable ({type(exc).__name__}: {str(exc)[:120]})") from exc
 
 #: A run whose largest overlap exceeds this fraction of d is recorded as a blow-up: particles
 #: half-way through each other mean the integration broke down.  (Soft Hookean particles at
@@ -33,7 +66,10 @@ def default_runner(point: SweepPoint, checkpoint: Path | None, **kw: Any):
 
     opts: dict[str, Any] = dict(progress=False, transient=point.transient)
     opts.update(kw)
+    opts.pop("keep_checkpoint", None)
     if point.engine == "builtin" and checkpoint is not None:
+        if Path(checkpoint).exists():
+            check_checkpoint(Path(checkpoint))
         opts.update(checkpoint=checkpoint, resume=True)
     return run(point.scene, strain=point.strain, average_strain=point.average_strain,
                engine=point.engine, target_rel_err=point.target_rel_err,
@@ -75,8 +111,16 @@ def _now() -> str:
     return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
 
 
+def _move_aside(ckpt: Path) -> Path:
+    """Rename an unreadable checkpoint to ``<name>.corrupt-<UTC time>`` (kept for inspection)."""
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S")
+    dest = ckpt.with_name(f"{ckpt.name}.corrupt-{stamp}")
+    shutil.move(ckpt, dest)
+    return dest
+
+
 def run_point(point: SweepPoint, checkpoint: str | None, runner: Callable, sweep_name: str,
-              runner_kw: Mapping[str, Any]) -> dict[str, Any]:
+              runner_kw: Mapping[str, Any], *, delete_checkpoint: bool = True) -> dict[str, Any]:
     """Run one point and return its CSV row (never raises for engine errors).
 
     This is what every worker of :func:`run_sweep` calls; a script that runs single points
@@ -87,7 +131,9 @@ def run_point(point: SweepPoint, checkpoint: str | None, runner: Callable, sweep
     point : SweepPoint
     checkpoint : str or None
         Checkpoint file of the scene; it is deleted once the scene finishes ``ok`` unless
-        ``runner_kw`` has ``keep_checkpoint=True``.
+        ``runner_kw`` has ``keep_checkpoint=True`` or ``delete_checkpoint`` is False.  An
+        unreadable checkpoint (:class:`CorruptCheckpointError`) is moved aside to
+        ``<name>.corrupt-<time>`` and the row is ``failed``: a retry starts the scene afresh.
     runner : callable
         ``runner(point, checkpoint_path, **runner_kw) -> ShearResult | dict``
         (:func:`default_runner` runs the DEM).
@@ -95,6 +141,9 @@ def run_point(point: SweepPoint, checkpoint: str | None, runner: Callable, sweep
         Recorded in the ``sweep`` column.
     runner_kw : mapping
         Extra keyword arguments of the runner.
+    delete_checkpoint : bool
+        False leaves the deletion to the caller: :func:`run_sweep` deletes a checkpoint only
+        after the row is in the CSV, so a sweep killed in between loses no work.
 
     Returns
     -------
@@ -122,6 +171,10 @@ def run_point(point: SweepPoint, checkpoint: str | None, runner: Callable, sweep
         out = res.to_row() if hasattr(res, "to_row") else dict(res)
         row.update(out)
         status, failure = classify(row)
+    except CorruptCheckpointError as exc:
+        dest = _move_aside(ckpt) if ckpt is not None and ckpt.exists() else None
+        status, failure = "failed", (f"error: {exc}; moved to {dest}, rerun with "
+                                     "--retry-failed to start the scene afresh")[:500]
     except (Exception, FloatingPointError) as exc:  # noqa: BLE001 - recorded, not hidden
         status, failure = "failed", f"error: {type(exc).__name__}: {exc}"[:500]
     wall = time.perf_counter() - t0
@@ -138,10 +191,31 @@ def run_point(point: SweepPoint, checkpoint: str | None, runner: Callable, sweep
         "cpu_time": time.process_time() - c0, "resumed": resumed, "host": socket.gethostname(),
         "started": started, "finished": _now(),
     })
-    if status == "ok" and ckpt is not None and ckpt.exists() and not runner_kw.get(
-            "keep_checkpoint", False):
-        ckpt.unlink()
+    if delete_checkpoint and status == "ok":
+        _drop_checkpoint(ckpt, runner_kw)
     return row
+
+
+def _drop_checkpoint(ckpt: str | Path | None, runner_kw: Mapping[str, Any]) -> None:
+    if ckpt is not None and Path(ckpt).exists() and not runner_kw.get("keep_checkpoint", False):
+        Path(ckpt).unlink()
+
+
+#: Seconds between a pool worker's checks that the sweep process is still alive.
+PARENT_POLL_S = 0.5
+
+
+def _watch_parent(parent: int) -> None:
+    """Initializer of the pool workers: a daemon thread ends the worker (``os._exit``) as soon
+    as the sweep process ``parent`` is gone, so an orphaned worker neither runs on nor deletes
+    its checkpoint; a restarted sweep resumes the scene from it."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(75)
+
+    threading.Thread(target=watch, name="watch-sweep-parent", daemon=True).start()
 
 
 
@@ -200,6 +274,15 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
     Returns
     -------
     SweepReport
+
+    Raises
+    ------
+    OutputLockedError
+        Another sweep is writing the same CSV (:func:`~.store.output_lock`).
+    ValueError
+        The CSV holds dry-run rows (engine ``"model"``) and this is a DEM sweep, or DEM rows
+        and this is a dry run (``runner.dry_run`` true): the two never share a CSV, so a
+        dry-run row can neither stand in for a DEM scene nor enter a fit beside DEM rows.
     """
     if workers is not None and workers < 0:
         raise ValueError(f"workers must be >= 0 or None, got {workers}")
@@ -207,8 +290,30 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
         raise ValueError(f"order must be 'cheap-first' or 'as-given', got {order!r}")
     runner = runner or default_runner
     runner_kw = dict(runner_kw or {})
+    with output_lock(sweep.output):
+        return _run_locked(sweep, workers, scheduler, runner, runner_kw, retry_failed, progress,
+                           order)
+
+
+def _check_engine_mix(existing, dry: bool, path: Path) -> None:
+    """Refuse to mix dry-run rows (engine "model") and DEM rows in one CSV."""
+    if not len(existing) or "engine" not in existing:
+        return
+    is_model = existing["engine"].astype(str) == MODEL_ENGINE
+    if dry and (~is_model).any():
+        raise ValueError(f"{path} holds {int((~is_model).sum())} DEM rows; a dry run writes "
+                         "closure values and must go to another CSV (--output)")
+    if not dry and is_model.any():
+        raise ValueError(f"{path} holds {int(is_model.sum())} dry-run rows (engine 'model', "
+                         "closure values): a DEM sweep would skip their scenes; delete those "
+                         "rows or write the DEM sweep to another CSV (--output)")
+
+
+def _run_locked(sweep: Sweep, workers, scheduler, runner, runner_kw, retry_failed, progress,
+                order) -> SweepReport:
     t0 = time.perf_counter()
     existing = read_results(sweep.output)
+    _check_engine_mix(existing, bool(getattr(runner, "dry_run", False)), sweep.output)
     rows: list[dict[str, Any]] = existing.to_dict("records") if len(existing) else []
     done: dict[str, str] = {}
     for r in rows:
@@ -242,6 +347,8 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
     def record(row: dict[str, Any], running: int) -> None:
         rows.append(row)
         write_results(sweep.output, rows)
+        if row["status"] == "ok":
+            _drop_checkpoint(sweep.checkpoint_dir / f"{row['key']}.npz", runner_kw)
         report.ran += 1
         report.cpu_time += float(row.get("cpu_time") or 0.0)
         if row["status"] == "ok":
@@ -261,14 +368,15 @@ def run_sweep(sweep: Sweep, *, workers: int | None = None, scheduler: str | None
             from dask.distributed import Client, as_completed as dask_completed
 
             with Client(scheduler) as client:
-                futs = [client.submit(run_point, *a, pure=False) for a in args]
+                futs = [client.submit(run_point, *a, pure=False, delete_checkpoint=False)
+                        for a in args]
                 pending = len(futs)
                 for fut in dask_completed(futs):
                     pending -= 1
                     record(fut.result(), pending)
         elif workers == 0:
             for i, a in enumerate(args):
-                record(run_point(*a), len(args) - i - 1)
+                record(run_point(*a, delete_checkpoint=False), len(args) - i - 1)
         else:
             _run_pool(args, workers or os.cpu_count() or 1, record)
     finally:
@@ -309,8 +417,9 @@ def _run_pool(args: list[tuple], workers: int, record: Callable) -> None:
             [([a], 1) for a in alone]
         for batch, nw in batches:
             broken = False
-            with cf.ProcessPoolExecutor(max_workers=nw) as ex:
-                futs = {ex.submit(run_point, *a): a for a in batch}
+            with cf.ProcessPoolExecutor(max_workers=nw, initializer=_watch_parent,
+                                        initargs=(os.getpid(),)) as ex:
+                futs = {ex.submit(run_point, *a, delete_checkpoint=False): a for a in batch}
                 pending = set(futs)
                 while pending:
                     finished, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)

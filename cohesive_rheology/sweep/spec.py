@@ -100,7 +100,10 @@ def _point_from_mapping(d: Mapping[str, Any], defaults_run: Mapping[str, Any],
     run_kw = dict(defaults_run)
     run_kw.update({k: v for k, v in d.items() if k in RUN_KEYS})
     run_kw.setdefault("engine", engine)
-    return SweepPoint(scene=Scene(**scene_kw), **run_kw)
+    try:
+        return SweepPoint(scene=Scene(**scene_kw), **run_kw)
+    except TypeError as exc:  # a missing field or a value of the wrong type (e.g. a string)
+        raise ValueError(f"{exc} (point {dict(d)})") from None
 
 
 def _check_replicas(n: Any, where: str) -> int:
@@ -212,8 +215,11 @@ def load_sweep(path: str | Path, *, output: str | Path | None = None) -> Sweep:
     current directory (the repository root, where ``data/dem/`` lives).
     """
     path = Path(path)
-    with path.open("rb") as fh:
-        cfg = tomllib.load(fh)
+    try:
+        with path.open("rb") as fh:
+            cfg = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML: {exc}") from None
     known = {"name", "output", "engine", "run", "scene", "grid", "points", "checkpoint_dir",
              "description", "replicas"}
     unknown = set(cfg) - known
@@ -231,6 +237,18 @@ def load_sweep(path: str | Path, *, output: str | Path | None = None) -> Sweep:
     if isinstance(grids, dict):
         grids = [grids]
     n_rep = _check_replicas(cfg.get("replicas", 1), f"{path}")
+    try:
+        points = _points(path, grids, cfg, run_defaults, scene_defaults, engine, n_rep)
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}" if str(path) not in str(exc) else str(exc)) from None
+    if not points:
+        raise ValueError(f"{path}: the sweep has no points (give [[grid]] or [[points]])")
+    out = Path(output or cfg.get("output", f"data/dem/{name}.csv"))
+    return Sweep(name=name, points=points, output=out,
+                 checkpoint_dir=cfg.get("checkpoint_dir"))
+
+
+def _points(path, grids, cfg, run_defaults, scene_defaults, engine, n_rep) -> list[SweepPoint]:
     points: list[SweepPoint] = []
     for j, g in enumerate(grids):
         g = dict(g)
@@ -244,9 +262,5 @@ def load_sweep(path: str | Path, *, output: str | Path | None = None) -> Sweep:
         d = dict(d)
         n = _check_replicas(d.pop("replicas", n_rep), f"{path}: [[points]] {j + 1}")
         points += replicate([_point_from_mapping(d, run_defaults, scene_defaults, engine)], n)
-    if not points:
-        raise ValueError(f"{path}: the sweep has no points (give [[grid]] or [[points]])")
-    out = Path(output or cfg.get("output", f"data/dem/{name}.csv"))
-    return Sweep(name=name, points=points, output=out,
-                 checkpoint_dir=cfg.get("checkpoint_dir"))
+    return points
 

@@ -2,20 +2,25 @@
 
 Only the parent process of a sweep writes the file: :func:`write_results` writes a temporary
 file and renames it over the CSV (``os.replace``), so a kill at any moment leaves a valid CSV,
-and :func:`read_results` is what a rerun reads to skip the finished scenes.
+and :func:`read_results` is what a rerun reads to skip the finished scenes.  A sweep holds
+:func:`output_lock` on its CSV while it runs, so a second sweep writing the same CSV is refused
+(:class:`OutputLockedError`, naming the holder) instead of losing rows.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
+import socket
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, Iterator, Mapping, Sequence
 
 from ..dem import Scene
 
-__all__ = ["PROVENANCE_COLUMNS", "read_results", "write_results", "campaign_cost"]
+__all__ = ["PROVENANCE_COLUMNS", "read_results", "write_results", "campaign_cost",
+           "output_lock", "OutputLockedError"]
 
 #: Columns every row carries beside :meth:`ShearResult.to_row` (written first).
 PROVENANCE_COLUMNS = (
@@ -64,7 +69,7 @@ def write_results(path: str | Path, rows: Sequence[Mapping[str, Any]]) -> None:
     rest = [c for c in df.columns if c not in first and c not in scene_cols]
     df = df[first + scene_cols + rest]
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = path.with_name(f"{path.name}.{os.getpid()}.tmp")
     df.to_csv(tmp, index=False)
     os.replace(tmp, path)
 
@@ -82,3 +87,64 @@ def campaign_cost(df) -> dict[str, float]:
     return {"cpu_time": cpu, "wall_time": wall, "particle_steps": ps,
             "particle_steps_per_cpu_s": ps / cpu if cpu else math.nan, "rows": len(df)}
 
+
+
+class OutputLockedError(OSError):
+    """Another process holds the lock of a sweep CSV (:func:`output_lock`)."""
+
+
+@contextlib.contextmanager
+def output_lock(path: str | Path) -> Iterator[Path]:
+    """Hold an exclusive lock on the sweep CSV ``path`` for the duration of the block.
+
+    The lock is ``fcntl.flock`` on ``<path>.lock`` (created, with the holder's PID and host
+    written into it); the kernel drops it when the holder exits, even after SIGKILL, so a
+    stale lock file never blocks a later sweep.  ``flock`` is reliable on local file systems;
+    on NFS run the sweeps that share a CSV from one host.
+
+    Parameters
+    ----------
+    path : str or Path
+        The sweep CSV (its folder is created if needed).
+
+    Yields
+    ------
+    Path
+        The lock file.
+
+    Raises
+    ------
+    OutputLockedError
+        Another process holds the lock; the message names its PID and host.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> f = Path(tempfile.mkdtemp()) / "s.csv"
+    >>> with output_lock(f) as lock:
+    ...     lock.name
+    's.csv.lock'
+    """
+    import fcntl
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    lock = path.with_name(path.name + ".lock")
+    fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 200, 0).decode(errors="replace").strip() or "unknown"
+            raise OutputLockedError(
+                f"{path} is being written by another sweep ({holder}); wait for it to end or "
+                "give this sweep another output (--output)") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"pid {os.getpid()} on host {socket.gethostname()}\n".encode(), 0)
+        try:
+            yield lock
+        finally:
+            os.ftruncate(fd, 0)
+            fcntl.flock(fd, fcntl.LOCK_UN)
+    finally:
+        os.close(fd)
