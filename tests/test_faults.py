@@ -85,7 +85,8 @@ def test_killed_sweep_parent_stops_its_worker_and_keeps_the_checkpoint(tmp_path)
     kw = {"hang_seed": 1, "hang_seconds": 600.0}
     proc = start_sweep(toml, kw, workers=1)
     try:
-        wait_for(ckpt.exists, proc, "the worker wrote its checkpoint")
+        wait_for(lambda: ckpt.exists() and len(sw.read_results(s.output)) == 1, proc,
+                 "the worker wrote its checkpoint and the first row was recorded")
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
