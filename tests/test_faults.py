@@ -194,3 +194,162 @@ def test_dry_run_and_dem_rows_never_share_a_csv(tmp_path):
     assert set(good["engine"]) == {"builtin"} and len(good) == 3
     assert any("dry-run" in k for k in good.attrs["excluded"])
     assert len(good_points(df[df["engine"] == "model"])) == 0
+
+
+# ------------------------------------------------------------------ DEM runs and checkpoints
+@pytest.fixture
+def tiny():
+    pytest.importorskip("numba")
+    from cohesive_rheology.dem import Scene
+
+    return Scene(phi=0.55, gamma_hat=1e-2, n_particles=100, seed=1)
+
+
+def interrupted(tmp_path, scene, **kw):
+    from cohesive_rheology.dem import run
+    from cohesive_rheology.dem.builtin.loop import RunInterrupted
+
+    ck = tmp_path / "run.npz"
+    with pytest.raises(RunInterrupted):
+        run(scene, checkpoint=ck, checkpoint_every=1e9, _interrupt_at_strain=0.06,
+            **{"progress": False, **kw})
+    return ck
+
+
+def test_checkpoint_of_other_run_settings_is_refused(tmp_path, tiny):
+    from cohesive_rheology.dem import run
+    from cohesive_rheology.dem.builtin.checkpoint import CheckpointError
+
+    ck = interrupted(tmp_path, tiny, strain=0.2, average_strain=0.1)
+    for kw, word in ((dict(strain=0.1, average_strain=0.05), "strain=0.2"),
+                     (dict(strain=0.2, average_strain=0.15), "average_strain=0.1"),
+                     (dict(strain=0.2, average_strain=0.1, target_rel_err=0.1),
+                      "target_rel_err=None"),
+                     (dict(strain=0.2, average_strain=0.1, transient="auto"), "'fixed'")):
+        with pytest.raises(CheckpointError, match=word) as exc:
+            run(tiny, checkpoint=ck, progress=False, **kw)
+        assert str(ck) in str(exc.value)
+
+
+def test_damaged_checkpoint_arrays_are_refused(tmp_path, tiny):
+    import numpy as np
+
+    from cohesive_rheology.dem import run
+    from cohesive_rheology.dem.builtin.checkpoint import CheckpointError
+
+    kw = dict(strain=0.1, average_strain=0.05, progress=False)
+    ck = interrupted(tmp_path, tiny, **kw)
+    with np.load(ck, allow_pickle=False) as z:
+        a = {k: z[k] for k in z.files}
+    short = dict(a, sample_strain=a["sample_strain"][:-1])      # samples cut short
+    edited = dict(a, pos=a["pos"] + 1e-9)                        # one array edited
+    for name, arrays, word in (("short", short, "unequal lengths|checksum"),
+                               ("edited", edited, "checksum")):
+        f = tmp_path / f"{name}.npz"
+        np.savez(f, **arrays)
+        with pytest.raises(CheckpointError, match=word):
+            run(tiny, checkpoint=f, **kw)
+
+
+def test_unreadable_checkpoint_is_one_clear_error(tmp_path, tiny):
+    from cohesive_rheology.dem import run
+    from cohesive_rheology.dem.builtin.checkpoint import CheckpointError
+
+    f = tmp_path / "bad.npz"
+    for content in (b"", b"garbage", b"PK\x03\x04"):
+        f.write_bytes(content)
+        with pytest.raises(CheckpointError, match="bad.npz.*resume=False") as exc:
+            run(tiny, strain=0.1, average_strain=0.05, checkpoint=f, progress=False)
+        assert "allow_pickle" not in str(exc.value)
+
+
+def test_max_overlap_survives_a_resume(tmp_path, tiny):
+    import json
+
+    import numpy as np
+
+    from cohesive_rheology.dem import run
+
+    kw = dict(strain=0.1, average_strain=0.05, progress=False)
+    ck = interrupted(tmp_path, tiny, **kw)
+    with np.load(ck, allow_pickle=False) as z:
+        assert json.loads(str(z["meta"]))["max_overlap"] > 0
+    res = run(tiny, checkpoint=ck, **kw)
+    ref = run(tiny, **kw)
+    assert res.extra["max_overlap"] == ref.extra["max_overlap"] > 0
+
+
+def test_committed_old_checkpoint_resumes_with_a_warning(tmp_path):
+    """The committed format-3 checkpoint has no settings or checksum: accepted, with a
+    warning that only the scene and the shapes were checked."""
+    pytest.importorskip("numba")
+    import shutil
+
+    from cohesive_rheology.dem.builtin.checkpoint import load_checkpoint
+    from test_dem_reference import CHECKPOINT, SCENES
+
+    ck = tmp_path / "old.npz"
+    shutil.copy(CHECKPOINT, ck)
+    with pytest.warns(UserWarning, match="no run settings"):
+        state, rows, meta = load_checkpoint(ck, SCENES["hookean"][0], {"strain": 1.0})
+    assert rows and "settings" not in meta
+
+
+def test_unwritable_checkpoint_is_refused_before_the_work(tmp_path, tiny, monkeypatch):
+    from cohesive_rheology.dem import run
+    from cohesive_rheology.dem.builtin import loop
+
+    def no_work(*a, **k):
+        raise AssertionError("the run started before its checkpoint path was checked")
+
+    monkeypatch.setattr(loop, "prepare", no_work)
+    (tmp_path / "a-file").write_text("")
+    with pytest.raises(OSError, match="a-file"):
+        run(tiny, strain=0.1, average_strain=0.05, progress=False,
+            checkpoint=tmp_path / "a-file" / "c.npz")
+    monkeypatch.undo()
+    res = run(tiny, strain=0.1, average_strain=0.05, progress=False,
+              checkpoint=tmp_path / "new" / "sub" / "c.npz")     # a missing folder is created
+    assert res.steps > 0 and (tmp_path / "new" / "sub" / "c.npz").exists()
+
+
+@pytest.mark.parametrize("engine", ["builtin", "lammps"])
+@pytest.mark.parametrize("kw,word", [
+    (dict(strain=float("inf"), average_strain=1.0), "strain must be finite"),
+    (dict(strain=1.0, average_strain=float("nan")), "average_strain must be finite"),
+    (dict(strain=1.0, average_strain=0.5, max_strain=float("nan"), target_rel_err=0.1),
+     "max_strain must be finite"),
+    (dict(strain=1.0, average_strain=0.5, target_rel_err=float("inf")), "target_rel_err"),
+    (dict(strain=1e4, average_strain=0.5), "max_steps"),
+])
+def test_absurd_runs_are_refused_before_any_work(kw, word, engine):
+    from cohesive_rheology.dem import Scene, run
+
+    with pytest.raises(ValueError, match=word):
+        run(Scene(phi=0.6, gamma_hat=1e-3, n_particles=100), engine=engine, progress=False,
+            **kw)
+
+
+@pytest.mark.parametrize("field,value", [
+    ("gamma_hat", 1e-300), ("gamma_hat", 10.0), ("mu", 1e9), ("n_particles", 10**9),
+    ("seed", 2**40), ("dt_fraction", 1e-12), ("bond", 5.0)])
+def test_scene_fields_have_sane_bounds(field, value):
+    from cohesive_rheology.dem import Scene
+
+    kw = {"phi": 0.6, "gamma_hat": 1e-3, field: value}
+    if field == "bond":
+        kw["cohesion"] = "vdw"
+    with pytest.raises(ValueError, match=field):
+        Scene(**kw)
+
+
+def test_long_run_is_allowed_when_asked(monkeypatch):
+    """max_steps=None lifts the limit (the run itself is stubbed: only the check is tested)."""
+    from cohesive_rheology.dem import Scene, run
+    from cohesive_rheology.dem.builtin import loop
+
+    monkeypatch.setattr(loop, "run_builtin", lambda *a, **k: "ran")
+    sc = Scene(phi=0.6, gamma_hat=1e-7, n_particles=100)
+    with pytest.raises(ValueError, match="1.24e\\+09 time steps"):
+        run(sc, strain=4.0, average_strain=2.0, progress=False)
+    assert run(sc, strain=4.0, average_strain=2.0, progress=False, max_steps=None) == "ran"

@@ -20,9 +20,10 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+from ..checks import check_real
 from .replicas import PooledResult, pool_replicas
 from .result import ShearResult, result_from_samples
-from .scene import Scene, check_run_lengths
+from .scene import DEFAULT_MAX_STEPS, Scene, check_run_cost, check_run_lengths
 from .stationarity import choose_window, drift_test
 from .statistics import BlockAverage, block_average, ratio_average
 
@@ -58,6 +59,7 @@ def run(
     resume: bool = True,
     ranks: int = 1,
     transient: str = "fixed",
+    max_steps: float | None = DEFAULT_MAX_STEPS,
     **kw: Any,
 ) -> ShearResult:
     """Shear ``scene`` to ``strain`` and average the last ``average_strain``.
@@ -98,6 +100,10 @@ def run(
         ``max_strain``, until the window is stationary (see
         :func:`cohesive_rheology.dem.stationarity.choose_window`).  Either way every result reports
         the test (``stationary``, ``drift_pressure``, ``drift_pressure_z``, ...).
+    max_steps : float or None
+        Refuse, before any work, a run whose largest strain (``strain``, or ``max_strain`` /
+        ``4 * strain`` of an open-ended run) takes more time steps than this (default
+        :data:`~cohesive_rheology.dem.scene.DEFAULT_MAX_STEPS`, 1e8); None accepts any length.
     **kw
         Engine-specific options, passed through: builtin ``skin`` (Verlet skin, d),
         ``sample_every`` (steps per sample), ``acc_every`` (stress accumulated every n-th step),
@@ -123,10 +129,17 @@ def run(
     strain, average_strain = check_run_lengths(scene, strain, average_strain)
     if engine not in ENGINES:
         raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
-    if target_rel_err is not None and not target_rel_err > 0:
-        raise ValueError(f"target_rel_err must be > 0 or None, got {target_rel_err}")
-    if max_strain is not None and max_strain < strain:
-        raise ValueError(f"max_strain must be >= strain={strain}, got {max_strain}")
+    if target_rel_err is not None:
+        target_rel_err = check_real("target_rel_err", target_rel_err)
+        if not target_rel_err > 0:
+            raise ValueError(f"target_rel_err must be > 0 or None, got {target_rel_err}")
+    if max_strain is not None:
+        max_strain = check_real("max_strain", max_strain)
+        if max_strain < strain:
+            raise ValueError(f"max_strain must be >= strain={strain}, got {max_strain}")
+    open_ended = target_rel_err is not None or transient == "auto"
+    limit = (max_strain if max_strain is not None else 4.0 * strain) if open_ended else strain
+    check_run_cost(scene, limit, max_steps)
     if engine == "lammps":
         from .lammps.backend import run_lammps
 

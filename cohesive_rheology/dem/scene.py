@@ -20,12 +20,30 @@ from typing import Any
 
 from ..checks import check_int, check_real
 
-__all__ = ["Scene", "CONTACT_MODELS", "COHESION_MODELS", "PHI_MAX", "MIN_PARTICLES"]
+__all__ = ["Scene", "CONTACT_MODELS", "COHESION_MODELS", "PHI_MAX", "MIN_PARTICLES",
+           "MAX_PARTICLES", "GAMMA_HAT_RANGE", "MU_MAX", "BOND_MAX", "MIN_DT_FRACTION",
+           "DEFAULT_MAX_STEPS", "check_run_cost"]
 
 CONTACT_MODELS = ("hookean", "hertz")
 COHESION_MODELS = ("none", "vdw", "rognon")
 PHI_MAX = 0.70
 MIN_PARTICLES = 50
+#: Largest N a Scene accepts (the built-in engine holds a few hundred bytes per particle and
+#: pair; beyond this a run would not fit a workstation's memory).
+MAX_PARTICLES = 10_000_000
+#: Scaled shear rates a Scene accepts: the paper's runs span 3.2e-6 to 1e-1 (Fig. 9); below
+#: the lower bound a run of one strain takes more than 1e9 steps, above 1 the particles cross
+#: a diameter within a contact time.
+GAMMA_HAT_RANGE = (1e-8, 1.0)
+#: Largest friction coefficient a Scene accepts (the paper's sets: 0.1 to 0.5).
+MU_MAX = 10.0
+#: Largest Bo* a Scene accepts: the closures' domain ends at Bo* = 1.
+BOND_MAX = 1.0
+#: Smallest time step (fraction of the contact time t_c) a Scene accepts.
+MIN_DT_FRACTION = 1e-4
+#: Time steps beyond which :func:`check_run_cost` refuses a run unless the caller raises the
+#: limit (``max_steps=``); 36 times the longest run in ``data/dem/`` (2.8e6 steps).
+DEFAULT_MAX_STEPS = 1e8
 #: Neighbour-list skin (in d) the built-in engine adds to the interaction range; used to check
 #: that the box is large enough for a unique minimum image.
 MIN_SKIN = 0.05
@@ -110,11 +128,12 @@ class Scene:
         if not 0.0 < phi <= PHI_MAX:
             raise ValueError(f"phi must be in (0, {PHI_MAX}], got {phi}")
         gamma_hat = check_real("gamma_hat", self.gamma_hat)
-        if gamma_hat <= 0.0:
-            raise ValueError(f"gamma_hat must be > 0, got {gamma_hat}")
+        if not GAMMA_HAT_RANGE[0] <= gamma_hat <= GAMMA_HAT_RANGE[1]:
+            raise ValueError(f"gamma_hat must be in [{GAMMA_HAT_RANGE[0]:g}, "
+                             f"{GAMMA_HAT_RANGE[1]:g}] (scaled shear rate), got {gamma_hat}")
         mu = check_real("mu", self.mu)
-        if mu < 0.0:
-            raise ValueError(f"mu must be >= 0, got {mu}")
+        if not 0.0 <= mu <= MU_MAX:
+            raise ValueError(f"mu (friction coefficient) must be in [0, {MU_MAX:g}], got {mu}")
         if not isinstance(self.contact, str) or self.contact.lower() not in CONTACT_MODELS:
             raise ValueError(f"contact must be one of {CONTACT_MODELS}, got {self.contact!r}")
         if not isinstance(self.cohesion, str) or self.cohesion.lower() not in COHESION_MODELS:
@@ -122,8 +141,9 @@ class Scene:
         contact = self.contact.lower()
         cohesion = self.cohesion.lower()
         bond = check_real("bond", self.bond)
-        if bond < 0.0:
-            raise ValueError(f"bond (Bo*) must be >= 0, got {bond}")
+        if not 0.0 <= bond <= BOND_MAX:
+            raise ValueError(f"bond (Bo*) must be in [0, {BOND_MAX:g}] (the closures' domain), "
+                             f"got {bond}")
         if cohesion == "none" and bond != 0.0:
             raise ValueError(
                 f"bond={bond} given with cohesion='none'; choose cohesion='vdw' or 'rognon', "
@@ -135,17 +155,18 @@ class Scene:
                 f"got contact={contact!r}"
             )
         n = check_int("n_particles", self.n_particles, "an integer")
-        if n < MIN_PARTICLES:
-            raise ValueError(f"n_particles must be >= {MIN_PARTICLES}, got {n}")
+        if not MIN_PARTICLES <= n <= MAX_PARTICLES:
+            raise ValueError(f"n_particles must be in [{MIN_PARTICLES}, {MAX_PARTICLES}], got {n}")
         seed = check_int("seed", self.seed, "a non-negative integer")
-        if seed < 0:
-            raise ValueError(f"seed must be a non-negative integer, got {seed}")
+        if not 0 <= seed < 2**32:
+            raise ValueError(f"seed must be an integer in [0, 2**32), got {seed}")
         e = check_real("restitution", self.restitution)
         if not 0.0 < e <= 1.0:
             raise ValueError(f"restitution must be in (0, 1], got {e}")
         dtf = check_real("dt_fraction", self.dt_fraction)
-        if not 0.0 < dtf <= 0.5:
-            raise ValueError(f"dt_fraction (time step / t_c) must be in (0, 0.5], got {dtf}")
+        if not MIN_DT_FRACTION <= dtf <= 0.5:
+            raise ValueError(f"dt_fraction (time step / t_c) must be in [{MIN_DT_FRACTION:g}, "
+                             f"0.5], got {dtf}")
         theta = check_real("theta", self.theta)
         if not 0.0 < theta <= 0.01:
             raise ValueError(f"theta (s_min/d) must be in (0, 0.01], got {theta}")
@@ -337,10 +358,48 @@ def check_run_lengths(scene: "Scene", strain: float, average_strain: float) -> t
     """
     if not isinstance(scene, Scene):
         raise ValueError(f"scene must be a cohesive_rheology.dem.Scene, got {type(scene).__name__}")
-    strain = float(strain)
-    average_strain = float(average_strain)
+    strain = check_real("strain", strain)
+    average_strain = check_real("average_strain", average_strain)
     if not strain > 0:
         raise ValueError(f"strain must be > 0, got {strain}")
     if not 0 < average_strain <= strain:
         raise ValueError(f"average_strain must be in (0, strain={strain}], got {average_strain}")
     return strain, average_strain
+
+
+def check_run_cost(scene: "Scene", strain: float, max_steps: float | None = DEFAULT_MAX_STEPS
+                   ) -> float:
+    """The time steps ``strain / (gamma_dot dt)`` a run of ``scene`` to ``strain`` takes;
+    refused beyond ``max_steps`` before any work.
+
+    Parameters
+    ----------
+    scene : Scene
+    strain : float
+        The largest strain the run may reach (``max_strain`` of an open-ended run).
+    max_steps : float or None
+        Limit (default :data:`DEFAULT_MAX_STEPS`); None accepts any cost.
+
+    Raises
+    ------
+    ValueError
+        The run would take more than ``max_steps`` steps; the message gives the estimate and
+        how to ask for it explicitly.
+
+    Examples
+    --------
+    >>> from cohesive_rheology.dem import Scene
+    >>> f"{check_run_cost(Scene(phi=0.6, gamma_hat=1e-3), 4.0):.3g}"
+    '1.24e+05'
+    >>> check_run_cost(Scene(phi=0.6, gamma_hat=1e-8), 4.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: this run would take 1.24e+10 time steps (strain 4 at gamma_hat=1e-08, dt_fraction=0.02), more than max_steps=1e+08; pass max_steps=None (or a larger max_steps) to run it anyway
+    """
+    steps = float(strain) * scene.steps_per_strain
+    if max_steps is not None and steps > max_steps:
+        raise ValueError(
+            f"this run would take {steps:.3g} time steps (strain {strain:g} at gamma_hat="
+            f"{scene.gamma_hat:g}, dt_fraction={scene.dt_fraction:g}), more than max_steps="
+            f"{max_steps:.3g}; pass max_steps=None (or a larger max_steps) to run it anyway")
+    return steps

@@ -51,8 +51,10 @@ def check_checkpoint(path: Path) -> None:
                 z[k]
             json.loads(str(z["meta"]))
     except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile) as exc:
+        from ..dem.builtin.checkpoint import unreadable_reason
+
         raise CorruptCheckpointError(
-            f"checkpoint {path} is unreadable ({type(exc).__name__}: {str(exc)[:120]})") from exc
+            f"checkpoint {path} is unreadable ({unreadable_reason(exc)})") from exc
 
 #: A run whose largest overlap exceeds this fraction of d is recorded as a blow-up: particles
 #: half-way through each other mean the integration broke down.  (Soft Hookean particles at

@@ -300,11 +300,18 @@ def run_builtin(
     rows: list[dict[str, Any]] = []
     prep_time = 0.0
     wall_before = 0.0
+    settings = {"engine": "builtin", "strain": strain, "average_strain": average_strain,
+                "target_rel_err": target_rel_err, "max_strain": max_strain,
+                "transient": transient}
+    max_delta = 0.0
+    if ckpt is not None:
+        check_writable(ckpt)
     if ckpt is not None and resume and ckpt.exists():
-        state, rows, meta = load_checkpoint(ckpt, scene)
+        state, rows, meta = load_checkpoint(ckpt, scene, settings)
         prep_time = float(meta.get("prep_time", 0.0))
         wall_before = float(meta.get("wall_time", 0.0))
         sample_every = int(meta.get("sample_every", sample_every))
+        max_delta = float(meta.get("max_overlap", 0.0))
     if state is None:
         t0 = time.perf_counter()
         state = prepare(scene, skin=skin)
@@ -322,7 +329,6 @@ def run_builtin(
     steps_at_start = state.steps
     last_ckpt = time.perf_counter()
     acc = np.zeros(N_ACC)
-    max_delta = 0.0
     stop_reason = "strain"
     try:
         while state.strain < limit - 1e-12:
@@ -342,13 +348,13 @@ def run_builtin(
             now = time.perf_counter()
             if ckpt is not None and now - last_ckpt >= checkpoint_every:
                 save_checkpoint(ckpt, state, rows, _meta(prep_time, wall_before + now - t_wall0,
-                                                          sample_every))
+                                                          sample_every, settings, max_delta))
                 last_ckpt = now
             if _interrupt_at_strain is not None and state.strain >= _interrupt_at_strain:
                 if ckpt is None:
                     raise ValueError("_interrupt_at_strain needs a checkpoint path")
                 save_checkpoint(ckpt, state, rows, _meta(prep_time, wall_before + now - t_wall0,
-                                                          sample_every))
+                                                          sample_every, settings, max_delta))
                 raise RunInterrupted(f"interrupted at strain {state.strain:.4g}")
             if open_ended and rows and state.strain >= strain - 1e-12:
                 # first at the sample that reaches `strain`, then on the shared schedule (both
@@ -369,7 +375,8 @@ def run_builtin(
     shear_wall = time.perf_counter() - t_shear0
     wall = wall_before + time.perf_counter() - t_wall0
     if ckpt is not None:
-        save_checkpoint(ckpt, state, rows, _meta(prep_time, wall, sample_every))
+        save_checkpoint(ckpt, state, rows, _meta(prep_time, wall, sample_every, settings,
+                                                 max_delta))
     if stop_reason == "strain" and open_ended and state.strain > strain + 1e-9:
         stop_reason = "max_strain"
     avg = state.strain - t_min
@@ -397,5 +404,27 @@ def run_builtin(
     return res
 
 
-def _meta(prep_time: float, wall: float, sample_every: int) -> dict[str, Any]:
-    return {"prep_time": prep_time, "wall_time": wall, "sample_every": sample_every}
+def _meta(prep_time: float, wall: float, sample_every: int, settings: dict[str, Any],
+          max_overlap: float) -> dict[str, Any]:
+    return {"prep_time": prep_time, "wall_time": wall, "sample_every": sample_every,
+            "settings": settings, "max_overlap": max_overlap}
+
+
+def check_writable(path: Path) -> None:
+    """Create the folder of the output file ``path`` and check that a file can be written
+    there, before any work (a result that cannot be saved is found out at the start, not
+    after the run).
+
+    Raises
+    ------
+    OSError
+        The folder cannot be created or written; the message names ``path``.
+    """
+    import tempfile
+
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".probe"):
+            pass
+    except OSError as exc:
+        raise OSError(f"cannot write the checkpoint {path}: {exc.strerror or exc}") from exc
