@@ -20,23 +20,14 @@ import pytest
 from cohesive_rheology import sweep as sw
 from cohesive_rheology.cli import main
 from sweep_faults import checkpoint_pid, faulty_runner
+from test_sweep import TOML as SWEEP_TOML
 
 HERE = Path(__file__).resolve().parent
 
-TOML = """
-name = "faults"
-output = "{out}"
-[run]
-strain = 2.0
-average_strain = 1.0
-[scene]
-mu = 0.1
-n_particles = 500
-[[grid]]
-phi = 0.58
-gamma_hat = 1e-3
-seed = [0, 1, 2]
-"""
+#: test_sweep's sweep with three seeds
+TOML = SWEEP_TOML.replace('name = "test"', 'name = "faults"').replace("[0, 1, 2, 3, 4]",
+                                                                       "[0, 1, 2]")
+assert "[0, 1, 2]" in TOML
 
 
 def write_toml(tmp_path: Path) -> Path:
@@ -67,6 +58,15 @@ def wait_for(cond, proc: subprocess.Popen | None, what: str, limit: float = 120.
         time.sleep(0.05)
 
 
+def sweep_hanging_at_seed_1(tmp_path: Path):
+    """A pool sweep (one worker) in a subprocess whose scene seed=1 writes its checkpoint and
+    hangs: (sweep, that checkpoint, runner keywords, process)."""
+    toml = write_toml(tmp_path)
+    s = sw.load_sweep(toml)
+    kw = {"hang_seed": 1, "hang_seconds": 600.0}
+    return s, s.checkpoint(s.points[1]), kw, start_sweep(toml, kw, workers=1)
+
+
 def alive(pid: int) -> bool:
     """True while ``pid`` runs (a zombie counts as ended)."""
     try:
@@ -79,11 +79,7 @@ def alive(pid: int) -> bool:
 def test_killed_sweep_parent_stops_its_worker_and_keeps_the_checkpoint(tmp_path):
     """SIGKILL of the sweep process while a pool worker runs a scene: the worker ends on its
     own, the checkpoint survives, and a restarted sweep resumes the scene from it."""
-    toml = write_toml(tmp_path)
-    s = sw.load_sweep(toml)
-    ckpt = s.checkpoint(s.points[1])
-    kw = {"hang_seed": 1, "hang_seconds": 600.0}
-    proc = start_sweep(toml, kw, workers=1)
+    s, ckpt, kw, proc = sweep_hanging_at_seed_1(tmp_path)
     try:
         wait_for(lambda: ckpt.exists() and len(sw.read_results(s.output)) == 1, proc,
                  "the worker wrote its checkpoint and the first row was recorded")
@@ -105,11 +101,7 @@ def test_killed_sweep_parent_stops_its_worker_and_keeps_the_checkpoint(tmp_path)
 def test_killed_worker_is_replaced_and_its_scene_resumes(tmp_path):
     """SIGKILL of the worker running a scene: the sweep goes on, the scene is rerun from its
     checkpoint in a fresh pool and every row ends ok."""
-    toml = write_toml(tmp_path)
-    s = sw.load_sweep(toml)
-    ckpt = s.checkpoint(s.points[1])
-    kw = {"hang_seed": 1, "hang_seconds": 600.0}
-    proc = start_sweep(toml, kw, workers=1)
+    s, ckpt, kw, proc = sweep_hanging_at_seed_1(tmp_path)
     try:
         wait_for(ckpt.exists, proc, "the worker wrote its checkpoint")
         os.kill(checkpoint_pid(ckpt), signal.SIGKILL)

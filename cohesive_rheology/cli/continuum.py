@@ -8,6 +8,26 @@ import sys
 
 __all__ = ["register", "cmd_chute", "cmd_plane_shear", "ORDER"]
 
+def _add_set(p: argparse.ArgumentParser) -> None:
+    """--set and --mu: the parameter set of the closures."""
+    p.add_argument("--set", default="hertz-vdw",
+                   help="parameter set: hookean-vdw, hertz-vdw or hookean-rognon "
+                        "(default hertz-vdw)")
+    p.add_argument("--mu", type=float, default=0.1,
+                   help="friction coefficient mu of the set (default 0.1)")
+
+
+def _add_material(p: argparse.ArgumentParser) -> None:
+    """The particles in SI units and the cohesion."""
+    p.add_argument("--diameter", type=float, required=True, help="particle diameter d [m]")
+    p.add_argument("--density", type=float, required=True,
+                   help="particle material density rho_s [kg/m^3]")
+    p.add_argument("--stiffness", type=float, required=True,
+                   help="contact stiffness k: [Pa] for a Hertz set, [N/m] for a Hookean set")
+    p.add_argument("--bond", type=float, default=0.0,
+                   help="scaled Bond number Bo* (dimensionless, default 0: no cohesion)")
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add ``plane-shear`` and ``chute`` to the subcommands of ``cohesive-rheology``."""
     _add_plane_shear(subparsers)
@@ -17,20 +37,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                     "an inclined plane (closures of the chosen set, SI units) and print the "
                     "surface velocity and plug depth.  Exit status 3 when no steady state "
                     "exists (the verdict on stderr), 2 for bad input.")
-    p.add_argument("--set", default="hertz-vdw",
-                   help="parameter set: hookean-vdw, hertz-vdw or hookean-rognon "
-                        "(default hertz-vdw)")
-    p.add_argument("--mu", type=float, default=0.1,
-                   help="friction coefficient mu of the set (default 0.1)")
+    _add_set(p)
     p.add_argument("--theta", type=float, required=True, help="inclination [deg]")
     p.add_argument("--depth", type=float, required=True, help="layer depth [m]")
-    p.add_argument("--diameter", type=float, required=True, help="particle diameter d [m]")
-    p.add_argument("--density", type=float, required=True,
-                   help="particle material density rho_s [kg/m^3]")
-    p.add_argument("--stiffness", type=float, required=True,
-                   help="contact stiffness k: [Pa] for a Hertz set, [N/m] for a Hookean set")
-    p.add_argument("--bond", type=float, default=0.0,
-                   help="scaled Bond number Bo* (dimensionless, default 0: no cohesion)")
+    _add_material(p)
     p.add_argument("--cells", type=int, default=200,
                    help="finite-volume cells across the depth (default 200)")
     p.add_argument("--csv", default=None,
@@ -87,22 +97,12 @@ def _add_plane_shear(subparsers) -> None:
                     "a perturbed homogeneous state to steady state, and report the selected "
                     "stress and the shear bands.  Exit status 4 when the solve does not "
                     "converge (the verdict on stderr), 2 for bad input.")
-    p.add_argument("--set", default="hertz-vdw",
-                   help="parameter set: hookean-vdw, hertz-vdw or hookean-rognon "
-                        "(default hertz-vdw)")
-    p.add_argument("--mu", type=float, default=0.1,
-                   help="friction coefficient mu of the set (default 0.1)")
+    _add_set(p)
     p.add_argument("--alpha4", type=float, default=None,
                    help="override alpha_4 (e.g. 0.1, the Table I value, for the banding demo)")
     p.add_argument("--gap", type=float, required=True, help="layer thickness H [m]")
     p.add_argument("--wall-speed", type=float, required=True, help="upper wall speed U [m/s]")
-    p.add_argument("--diameter", type=float, required=True, help="particle diameter d [m]")
-    p.add_argument("--density", type=float, required=True,
-                   help="particle material density rho_s [kg/m^3]")
-    p.add_argument("--stiffness", type=float, required=True,
-                   help="contact stiffness k: [Pa] for a Hertz set, [N/m] for a Hookean set")
-    p.add_argument("--bond", type=float, default=0.0,
-                   help="scaled Bond number Bo* (dimensionless, default 0: no cohesion)")
+    _add_material(p)
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--normal-stress", type=float, help="imposed normal load [Pa]")
     g.add_argument("--phi-mean", type=float,
