@@ -98,3 +98,21 @@ def test_rate_message_states_the_bounds(f):
             f(first, bad, 0.0, PS)
     with pytest.raises(ValueError, match=re.escape(f"0 <= gamma_hat <= {C.GAMMA_HAT_MAX!r}")):
         cr.pressure(0.6, 150.0, 0.0, PS)
+
+
+@pytest.mark.parametrize("mu", [0.1, 0.3, 0.5])
+def test_stress_derivatives_mixed_bond_array_matches_scalars_at_phi_c(mu):
+    """A Bo* = 0 point evaluated in one array with cohesive points gives its scalar value.
+
+    At phi = phi_c with eps < 1 (Table I, mu = 0.3 and 0.5) dp/dphi is infinite; the cohesive
+    term of a neighbouring point must not turn the noncohesive point's derivative into NaN.
+    """
+    ps = cr.parameter_set("hookean-vdw", mu=mu)
+    phi = np.array([ps.phi_c, ps.phi_c, 0.58, 0.58])
+    bond = np.array([0.0, 5e-5, 0.0, 5e-5])
+    arr = cr.stress_derivatives(phi, 1e-3, bond, ps)
+    for i in range(phi.size):
+        one = cr.stress_derivatives(float(phi[i]), 1e-3, float(bond[i]), ps)
+        for name, a, s in zip(arr._fields, arr, one):
+            assert not np.isnan(a[i]), (name, i)
+            assert a[i] == pytest.approx(s, rel=1e-14, abs=0.0) or a[i] == s, (name, i)

@@ -122,13 +122,14 @@ def _stress_and_derivatives(phi, g, b, params: ParameterSet):
         with np.errstate(invalid="ignore"):
             W = np.where(c > 0, c / (g + c), 0.0)
             dW = np.where(c > 0, -c / (g + c) ** 2, 0.0)
-        T = K * b * W / p
-        eta = eta + T
-        deta_dphi = deta_dphi + b * W * ((dK - K * (p_phi / p)) / p)
-        deta_dg = deta_dg + K * b * ((dW - W * (p_g / p)) / p)
-        tau = tau + K * b * W
-        dtau_dphi = dtau_dphi + b * W * dK
-        dtau_dg = dtau_dg + K * b * dW
+        coh = b > 0.0  # only there: a Bo* = 0 point must not pick up 0 * inf at phi_c
+        with np.errstate(invalid="ignore"):
+            eta = eta + np.where(coh, K * b * W / p, 0.0)
+            deta_dphi = deta_dphi + np.where(coh, b * W * ((dK - K * (p_phi / p)) / p), 0.0)
+            deta_dg = deta_dg + np.where(coh, K * b * ((dW - W * (p_g / p)) / p), 0.0)
+            tau = tau + np.where(coh, K * b * W, 0.0)
+            dtau_dphi = dtau_dphi + np.where(coh, b * W * dK, 0.0)
+            dtau_dg = dtau_dg + np.where(coh, K * b * dW, 0.0)
     return eta, deta_dphi, deta_dg, tau, dtau_dphi, dtau_dg, p, p_phi, p_g
 
 
