@@ -96,6 +96,13 @@ class ParameterSet:
 
     Build your own set with ``ParameterSet(name="mine", mu=0.2, contact="hookean",
     cohesion="vdw", phi_c=..., ...)`` or ``dataclasses.replace(ps, alpha_inert=0.1)``.
+
+    Examples
+    --------
+    >>> import dataclasses
+    >>> mine = dataclasses.replace(parameter_set("hertz-vdw"), name="mine", alpha_inert=0.1)
+    >>> mine.alpha_inert, mine.complete
+    (0.1, True)
     """
 
     name: str
@@ -180,6 +187,12 @@ class ParameterSet:
         A constant whose source starts with ``"fitted:"`` (e.g. ``alpha_inert`` of Table I, which
         the transcription lost) becomes missing again, with a note saying where the fitted value
         is. Use it to compare a calibration against the paper.
+
+        Examples
+        --------
+        >>> ps = parameter_set("hookean-vdw", mu=0.1)
+        >>> ps.complete, ps.published().missing_names
+        (True, ('alpha_inert', 'alpha_coh2'))
         """
         changes: dict[str, object] = {}
         missing = dict(self.missing)
@@ -199,28 +212,59 @@ class ParameterSet:
 
     @property
     def complete(self) -> bool:
-        """True when every constant the model of this set uses is present."""
+        """True when every constant the model of this set uses is present.
+
+        Examples
+        --------
+        >>> parameter_set("hertz-vdw", mu=0.1).complete, parameter_set("hertz-vdw", mu=0.3).complete
+        (True, False)
+        """
         return not self.missing_names
 
     @property
     def missing_names(self) -> tuple[str, ...]:
-        """Names of the constants this model needs but the set lacks."""
+        """Names of the constants this model needs but the set lacks.
+
+        Examples
+        --------
+        >>> parameter_set("hertz-vdw", mu=0.3).missing_names[:3]
+        ('phi_c', 'alpha_qs', 'alpha_int')
+        """
         return tuple(n for n in self.needed_names if getattr(self, n) is None)
 
     @property
     def needed_names(self) -> tuple[str, ...]:
-        """Constants used by the pressure and stress-ratio closures of this set's model."""
+        """Constants used by the pressure and stress-ratio closures of this set's model.
+
+        Examples
+        --------
+        >>> parameter_set("hookean-rognon", mu=0.1).needed_names[-1]       # Eq. (26)
+        'alpha_5'
+        """
         names = [n for n in MODEL_CONSTANTS if n not in ("alpha_3", "alpha_5")]
         names.append("alpha_5" if self.cohesion == "rognon" else "alpha_3")
         return tuple(names)
 
     @property
     def pressure_scale(self) -> str:
-        """How pressure is made dimensionless: ``"k/d"`` (Hookean) or ``"k"`` (Hertz)."""
+        """How pressure is made dimensionless: ``"k/d"`` (Hookean) or ``"k"`` (Hertz).
+
+        Examples
+        --------
+        >>> parameter_set("hookean-vdw").pressure_scale, parameter_set("hertz-vdw").pressure_scale
+        ('k/d', 'k')
+        """
         return "k/d" if self.contact == "hookean" else "k"
 
     def to_dict(self) -> dict[str, float | None]:
-        """The constants as a plain dict (None for absent ones)."""
+        """The constants as a plain dict (None for absent ones).
+
+        Examples
+        --------
+        >>> d = parameter_set("hertz-vdw", mu=0.1).to_dict()
+        >>> d["phi_c"], d["alpha_5"]
+        (0.614, None)
+        """
         return {n: getattr(self, n) for n in MODEL_CONSTANTS}
 
 
@@ -329,6 +373,14 @@ def parameter_table_markdown() -> str:
     -------
     str
         Markdown: one table per set, a row per constant with value, uncertainty, source, note.
+
+    Examples
+    --------
+    >>> md = parameter_table_markdown()
+    >>> md.splitlines()[0]
+    '# Model parameters and their provenance'
+    >>> "## hertz-vdw, mu = 0.1 (complete)" in md
+    True
     """
     rows = _data_rows()
     out = ["# Model parameters and their provenance", "",
