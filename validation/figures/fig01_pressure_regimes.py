@@ -3,7 +3,7 @@
 Panels: (a) Bo* = 0, (b) Bo* = 1e-3, (c) Bo* = 1e-2 (the paper's 5e-6 and 5e-5 are replaced by
 the Bo* of our campaign, chosen so that the cohesive regime lies at affordable rates).
 Points: our DEM (good rows); lines: Eq. (10) with the fitted (solid) and Table I (dashed) sets.
-Run: python validation/fig01_pressure_regimes.py
+Run: python validation/figures/fig01_pressure_regimes.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -12,7 +12,7 @@ import fig_common as fc
 import cohesive_rheology as cr
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     other = fc.dataset_other()
     fitted, table, note = fc.parameter_sets()
@@ -41,8 +41,8 @@ def main():
         fc.title(ax, f"Bo* = {bo:g}, N = 500", len(sub))
         fc.style_legend(ax, note, ncol=2)
     axes[0].set_ylabel("p d / k")
-    fc.save(fig, "fig01_pressure_regimes.png")
+    fc.save(fig, "fig01_pressure_regimes.png", out)
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

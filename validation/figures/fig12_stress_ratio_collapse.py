@@ -1,7 +1,8 @@
 """Fig. 12 redrawn: softness-corrected stress ratio eta + eta_soft(gamma_hat) - eta_s against the
 inertial number I, noncohesive, mu = 0.1, with alpha_1 / ((I_0/I)^beta_1 + 1) (Eq. 14 minus
 eta_s; fitted solid, Table I dashed).  The correction uses each line's own constants; points use
-the fitted ones.  Run: python validation/fig12_stress_ratio_collapse.py
+the fitted ones.
+Run: python validation/figures/fig12_stress_ratio_collapse.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -10,7 +11,7 @@ import fig_common as fc
 import cohesive_rheology as cr
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     fitted, table, note = fc.parameter_sets()
     ref = fitted if fitted is not None else table
@@ -36,8 +37,8 @@ def main():
     ax.set_ylabel(r"$\eta+\eta_{soft}-\eta_s$")
     ax.legend(fontsize=7)
     fc.title(ax, "Fig. 12: stress-ratio collapse, Bo* = 0, mu = 0.1", len(nc))
-    fc.save(fig, "fig12_stress_ratio_collapse.png")
+    fc.save(fig, "fig12_stress_ratio_collapse.png", out)
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

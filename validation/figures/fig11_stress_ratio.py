@@ -1,6 +1,7 @@
 """Fig. 11 redrawn: stress ratio eta = tau/p against gamma_hat, mu = 0.1, panels Bo* = 0, 1e-3,
 1e-2, with Eqs. (13)-(15), (19) evaluated on the model pressure of Eq. (10) (fitted solid,
-Table I dashed).  Run: python validation/fig11_stress_ratio.py
+Table I dashed).
+Run: python validation/figures/fig11_stress_ratio.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -9,7 +10,7 @@ import fig_common as fc
 import cohesive_rheology as cr
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     fitted, table, note = fc.parameter_sets()
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.8), sharey=True)
@@ -29,8 +30,8 @@ def main():
         fc.title(ax, f"Bo* = {bo:g}, N = 500", len(sub))
         fc.style_legend(ax, note, ncol=2)
     axes[0].set_ylabel(r"$\eta = \tau/p$")
-    fc.save(fig, "fig11_stress_ratio.png")
+    fc.save(fig, "fig11_stress_ratio.png", out)
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

@@ -2,7 +2,8 @@
 Eq. (9) and Eq. (7) with the fitted constants (solid line y = x).
 
 Points are those the calibration assigns to each regime (share >= 0.8 of the term in Eq. 10
-under the fitted set, calibration.regime_shares).  Run: python validation/fig06_regime_collapse.py
+under the fitted set, calibration.regime_shares).
+Run: python validation/figures/fig06_regime_collapse.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -12,7 +13,7 @@ import cohesive_rheology as cr
 from cohesive_rheology import calibration as cal
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     fitted, table, note = fc.parameter_sets()
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
@@ -47,8 +48,8 @@ def main():
         ax.set_xlabel(f"model {name} (fitted constants)")
         ax.set_ylabel("DEM p d/k")
         fc.title(ax, f"({'ab'[term == 'quasistatic']}) {name} collapse, mu = 0.1", n)
-    fc.save(fig, "fig06_regime_collapse.png")
+    fc.save(fig, "fig06_regime_collapse.png", out)
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

@@ -2,7 +2,7 @@
 gamma* = gamma_hat / |phi - phi_c|^((eps + chi)/2), noncohesive, mu = 0.1, with the two branches
 of the blend (Eq. 6): p* = alpha_QS + alpha_int gamma*^m above phi_c and
 (1/(alpha_inert gamma*^2) + 1/(alpha_int gamma*^m))^-1 below.
-Run: python validation/fig07_pressure_collapse.py
+Run: python validation/figures/fig07_pressure_collapse.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -17,7 +17,7 @@ def branches(gs, ps):
     return up, lo
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     fitted, table, note = fc.parameter_sets()
     ref = fitted if fitted is not None else table
@@ -45,8 +45,8 @@ def main():
     ax.legend(fontsize=7)
     fc.title(ax, f"Fig. 7(a): collapse with the {'fitted' if fitted else 'Table I'} phi_c, eps, chi",
              n)
-    fc.save(fig, "fig07_pressure_collapse.png")
+    fc.save(fig, "fig07_pressure_collapse.png", out)
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

@@ -2,7 +2,7 @@
 alpha_coh1 |phi - phi_a| / |phi_c - phi| of Eq. (11) (fitted solid, Table I dashed).
 Points: cohesive runs with a cohesive (Eq. 11) share >= 0.8 under the fitted set; filled N = 500,
 open N = 2000.
-Run: python validation/fig09_cohesive_pressure.py
+Run: python validation/figures/fig09_cohesive_pressure.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -12,7 +12,7 @@ import cohesive_rheology as cr
 from cohesive_rheology import calibration as cal
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     other = fc.dataset_other()
     fitted, table, note = fc.parameter_sets()
@@ -55,8 +55,8 @@ def main():
     ax.set_ylabel("(p d/k) / Bo*")
     ax.legend(fontsize=6)
     fc.title(ax, "Fig. 9: cohesive regime, mu = 0.1; filled N = 500, open N = 2000", n)
-    fc.save(fig, "fig09_cohesive_pressure.png")
+    fc.save(fig, "fig09_cohesive_pressure.png", out)
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

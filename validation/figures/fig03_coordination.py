@@ -1,6 +1,7 @@
 """Fig. 3 redrawn: coordination number Z against gamma_hat at phi = 0.62 and 0.59 for several
 Bo*, and (c) the collapse Z - Z(Bo* = 0) against gamma_hat / sqrt(Bo*) at phi = 0.59.
-The paper has no model for Z: data only.  Run: python validation/fig03_coordination.py
+The paper has no model for Z: data only.
+Run: python validation/figures/fig03_coordination.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -8,7 +9,7 @@ import matplotlib.pyplot as plt
 import fig_common as fc
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     fig, axes = plt.subplots(1, 3, figsize=(14, 4.3))
     n_total = 0
@@ -44,8 +45,8 @@ def main():
     ax.set_xlabel(r"$\hat\gamma/\sqrt{Bo^*}$")
     ax.set_ylabel("Z - Z(Bo*=0)")
     fc.title(ax, "collapse, phi = 0.59 (Z(Bo*=0) interpolated in log gamma_hat)", n_c)
-    fc.save(fig, "fig03_coordination.png")
+    fc.save(fig, "fig03_coordination.png", out)
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

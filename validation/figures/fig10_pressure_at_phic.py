@@ -5,7 +5,7 @@ Left: mu = 0.1, phi = 0.614, the fitted (solid) and Table I (dashed) sets.  Righ
 alpha_inert and alpha_coh2 fitted to these points with the other Table I constants held).  The
 plateau at low gamma_hat is p_coh,2 = alpha_coh2 Bo*^(eps/(eps+chi)) (Eq. 12).  Failed
 (inhomogeneous) runs are drawn as crosses and enter no fit.
-Run: python validation/fig10_pressure_at_phic.py
+Run: python validation/figures/fig10_pressure_at_phic.py [--out DIR]
 """
 import numpy as np
 import matplotlib.pyplot as plt
@@ -14,7 +14,7 @@ import fig_common as fc
 import cohesive_rheology as cr
 
 
-def main():
+def main(out=fc.FIG_DIR):
     df = fc.dataset()
     other = fc.dataset_other()
     fitted, table, note = fc.parameter_sets()
@@ -43,7 +43,7 @@ def main():
     fc.style_legend(ax, note, ncol=2)
     fc.title(ax, "Fig. 10: phi = 0.614, mu = 0.1; filled N = 500, open N = 2000", len(sub))
     other_mu(ax2)
-    fc.save(fig, "fig10_pressure_at_phic.png")
+    fc.save(fig, "fig10_pressure_at_phic.png", out)
 
 
 def other_mu(ax):
@@ -82,4 +82,4 @@ def other_mu(ax):
 
 
 if __name__ == "__main__":
-    main()
+    fc.run(main)

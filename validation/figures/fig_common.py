@@ -1,4 +1,4 @@
-"""Shared helpers of the figure scripts validation/fig*.py (the paper's figures, redrawn).
+"""Shared helpers of the figure scripts validation/figures/fig*.py (the paper's figures, redrawn).
 
 Every figure shows our DEM points (``data/dem/*.csv``, good rows only: status ok and homogeneous,
 error bars = block-averaging standard errors) and model lines from two parameter sets:
@@ -10,13 +10,18 @@ error bars = block-averaging standard errors) and model lines from two parameter
   other Table I constant held), and the legend says so.
 
 A figure for which no DEM rows exist yet draws the model lines only and says so in its title.
+Each script writes its PNG into ``docs/figures/`` or the folder given with ``--out DIR``
+(:func:`run`); ``python validation/figures/fig_all.py [--out DIR]`` draws them all.
 """
 
 from __future__ import annotations
 
+import argparse
+import functools
 import glob
 import sys
 from pathlib import Path
+from typing import Callable
 
 import matplotlib
 
@@ -24,7 +29,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 import cohesive_rheology as cr  # noqa: E402
@@ -43,7 +48,12 @@ PHI_LIST = (0.52, 0.55, 0.57, 0.58, 0.59, 0.60, 0.605, 0.614, 0.62, 0.63, 0.64)
 def dataset(n_particles: int | None = N_MAIN):
     """Good rows of mu = 0.1 Hookean runs (no cohesion or vdW) of one system size, seed replicas
     pooled and errors as the calibration uses them (:func:`calibration.replica_errors`); empty
-    DataFrame if none."""
+    DataFrame if none.  Read once per process (fig_all draws every figure from one read)."""
+    return _dataset(n_particles).copy()
+
+
+@functools.cache
+def _dataset(n_particles: int | None):
     import pandas as pd
 
     files = sorted(f for f in glob.glob(DATA_GLOB) if "dryrun" not in f)
@@ -129,9 +139,11 @@ def title(ax, text: str, n_points: int) -> None:
     ax.set_title(text, fontsize=9)
 
 
-def save(fig, name: str) -> Path:
-    FIG_DIR.mkdir(parents=True, exist_ok=True)
-    path = FIG_DIR / name
+def save(fig, name: str, out: Path = FIG_DIR) -> Path:
+    """Write ``fig`` as ``out/name`` (folder created) and close it."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / name
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -163,3 +175,13 @@ def style_legend(ax, note, **kw):
     lab += ["model, fitted (N = 500)", f"model, {note}"]
     kw.setdefault("fontsize", 6)
     ax.legend(h, lab, **kw)
+
+
+def run(main: Callable[[Path], object]) -> None:
+    """Run a figure script's ``main(out)`` with ``--out DIR`` from the command line (default
+    ``docs/figures/``)."""
+    doc = (sys.modules[main.__module__].__doc__ or "").strip().splitlines()
+    ap = argparse.ArgumentParser(description=doc[0] if doc else None)
+    ap.add_argument("--out", type=Path, default=FIG_DIR,
+                    help=f"output folder (default {FIG_DIR.relative_to(ROOT)})")
+    main(ap.parse_args().out)
