@@ -273,7 +273,7 @@ def _flip_to_good(df, idx):
 
 
 @pytest.mark.parametrize("files,mu,steps,fixed", [
-    # the banded state of validation/dem_homogeneity.py (phi = 0.51, Bo* = 1e-3,
+    # the banded state of validation/studies/dem_homogeneity.py (phi = 0.51, Bo* = 1e-3,
     # gamma_hat = 3e-3, N = 1000) beside the N = 500 cohesive runs: a cohesive-step candidate
     (("banded-mu0.1.csv", "cohesive-mu0.1.csv"), 0.1, ("cohesive",), ()),
     # the run at phi_c(mu = 0.3), Bo* = 1e-2, gamma_hat = 3e-3 that sheared in a band: a

@@ -91,8 +91,8 @@ def test_nonstationary_points_have_a_stationary_auto_rerun(path):
 
 
 def test_campaign_rerun_summary_matches_the_data():
-    """data/dem_campaign_rerun.json is what validation/dem_campaign_rerun.py computes from the
-    committed data/dem_v0 and data/dem rows (code_version aside)."""
+    """data/dem_campaign_rerun.json is what validation/studies/dem_campaign_rerun.py computes from
+    the committed data/dem_v0 and data/dem rows (code_version aside)."""
     import importlib.util
     import json
     import shutil
@@ -100,7 +100,7 @@ def test_campaign_rerun_summary_matches_the_data():
     if shutil.which("git") is None or not (ROOT / ".git").exists():
         pytest.skip("needs git (each row's estimator comes from its code version)")
     spec = importlib.util.spec_from_file_location(
-        "dem_campaign_rerun", ROOT / "validation" / "dem_campaign_rerun.py")
+        "dem_campaign_rerun", ROOT / "validation" / "studies" / "dem_campaign_rerun.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     now = mod._finite(mod.compare())

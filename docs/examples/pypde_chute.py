@@ -21,7 +21,7 @@ gamma_r^2), as in :mod:`cohesive_rheology.continuum`. Finite volumes on py-pde's
 u at the cell centres, shear rate, pressure, volume fraction and stress at the faces (the top
 face carries tau = 0), phi of a cell the mean of its faces (the top face's extrapolated). The
 flow starts from rest and is integrated in time to its steady state, which is compared with
-the FiPy solver in ``validation/pypde_chute.py`` and ``tests/test_kernels_pypde.py``.
+the FiPy solver in ``validation/studies/pypde_chute.py`` and ``tests/test_kernels_pypde.py``.
 
 Run: ``python docs/examples/pypde_chute.py`` (prints the surface velocity and the difference
 from the FiPy solution).

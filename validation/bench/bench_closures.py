@@ -1,7 +1,7 @@
 """Benchmark: pressure + stress_ratio on 1e6 points, against a straightforward numpy reference and,
 optionally, against another version of the closures in the same process.
 
-Run:  python validation/bench_closures.py [--n 1000000] [--repeat 7] [--base PATH]
+Run:  python validation/bench/bench_closures.py [--n 1000000] [--repeat 7] [--base PATH]
 
 Prints evaluations per second (points for which both p and eta are computed, per second of wall
 time, one core) of

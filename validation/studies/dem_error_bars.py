@@ -30,10 +30,10 @@ windows and the slow transient.
 
 Usage::
 
-    python validation/dem_error_bars.py                      # run missing replicas, analyse
-    python validation/dem_error_bars.py --analyse            # analyse the cached series only
-    python validation/dem_error_bars.py --seeds 101-124      # a second, independent set
-    python validation/dem_error_bars.py --seeds 201-224 --runset long --states inertial
+    python validation/studies/dem_error_bars.py                      # run missing replicas, analyse
+    python validation/studies/dem_error_bars.py --analyse           # analyse the cached series only
+    python validation/studies/dem_error_bars.py --seeds 101-124      # a second, independent set
+    python validation/studies/dem_error_bars.py --seeds 201-224 --runset long --states inertial
 
 Writes ``data/dem_error_bars.csv`` (one row per state, quantity, estimator and seed set),
 ``data/dem_error_bars.json`` (provenance) and ``docs/figures/dem_error_bars.png``.
@@ -45,7 +45,6 @@ import argparse
 import csv
 import json
 import math
-import os
 import platform
 import sys
 import time
@@ -58,8 +57,13 @@ from cohesive_rheology.dem.result import result_from_samples
 from cohesive_rheology.dem.statistics import blocking_plateau_sem
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # validation/: series_cache
+import series_cache  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
 SERIES = ROOT / "data" / "dem_error_bars_series.npz"
+#: record fields kept as arrays in SERIES, with their names in the file
+SERIES_ARRAYS = {"strain": "strain", "stress": "stress"}
 DATA = ROOT / "data" / "dem_error_bars.csv"
 META = ROOT / "data" / "dem_error_bars.json"
 FIG = ROOT / "docs" / "figures" / "dem_error_bars.png"
@@ -105,38 +109,27 @@ def _full_tensor(st: np.ndarray) -> np.ndarray:
 def load_cache() -> dict[str, dict]:
     """``{key: record}`` with key ``"<state>/<runset>/<seed>"``; record: strain, stress
     (n, 3, 3) and the values the engine reported ("as run")."""
-    if not SERIES.exists():
-        return {}
     out: dict[str, dict] = {}
-    with np.load(SERIES, allow_pickle=False) as z:
-        index = json.loads(str(z["index"]))
-        for key, rec in index.items():
-            tag = key.replace("/", "__")
-            rec = {**rec, "strain": z[tag + "__strain"],
-                   "stress": _full_tensor(np.asarray(z[tag + "__stress"], dtype=float))}
-            if key.count("/") == 1:  # first format: state/seed, all of the short set
-                rec.setdefault("runset", "short")
-                key = f"{rec['state']}/short/{rec['seed']}"
-            out[key] = rec
+    for key, rec in series_cache.load(SERIES, SERIES_ARRAYS).items():
+        rec["stress"] = _full_tensor(rec["stress"])
+        if key.count("/") == 1:  # first format: state/seed, all of the short set
+            rec.setdefault("runset", "short")
+            key = f"{rec['state']}/short/{rec['seed']}"
+        out[key] = rec
     return out
 
 
 def save_cache(cache: dict[str, dict]) -> None:
-    arrays: dict[str, np.ndarray] = {}
-    index: dict[str, dict] = {}
-    for key, rec in cache.items():
-        tag = key.replace("/", "__")
-        arrays[tag + "__strain"] = np.asarray(rec["strain"], dtype=float)
-        # xx, yy, zz, xy, xz, yz in float32: 7 significant digits are plenty for the statistics
-        st = np.asarray(rec["stress"], dtype=float)
-        six = np.stack([st[:, 0, 0], st[:, 1, 1], st[:, 2, 2], st[:, 0, 1], st[:, 0, 2],
-                        st[:, 1, 2]], axis=1)
-        arrays[tag + "__stress"] = six.astype(np.float32)
-        index[key] = {k: v for k, v in rec.items() if k not in ("strain", "stress")}
-    SERIES.parent.mkdir(parents=True, exist_ok=True)
-    tmp = SERIES.with_name(SERIES.name + ".tmp.npz")
-    np.savez_compressed(tmp, index=np.array(json.dumps(index)), **arrays)
-    os.replace(tmp, SERIES)
+    # xx, yy, zz, xy, xz, yz in float32: 7 significant digits are plenty for the statistics
+    six = {key: {**rec, "stress": _six(rec["stress"])} for key, rec in cache.items()}
+    series_cache.save(SERIES, six, {"strain": ("strain", float), "stress": ("stress", np.float32)})
+
+
+def _six(st: np.ndarray) -> np.ndarray:
+    """(n, 3, 3) -> (n, 6) xx, yy, zz, xy, xz, yz."""
+    st = np.asarray(st, dtype=float)
+    return np.stack([st[:, 0, 0], st[:, 1, 1], st[:, 2, 2], st[:, 0, 1], st[:, 0, 2],
+                     st[:, 1, 2]], axis=1)
 
 
 def simulate(state: str, runset: str, seed: int, workdir: Path) -> dict:
@@ -318,7 +311,7 @@ def analyse_main() -> int:
         w.writeheader()
         w.writerows(rows)
     META.write_text(json.dumps({
-        "script": "validation/dem_error_bars.py",
+        "script": "validation/studies/dem_error_bars.py",
         "code_version_analysis": code_version(),
         "code_version_runs": sorted({r["code_version"] for r in cache.values()}),
         "engine": "builtin",

@@ -27,7 +27,7 @@ relative error over the old, and the z-scores of p with and without the seed par
 
 Usage::
 
-    python validation/dem_campaign_rerun.py
+    python validation/studies/dem_campaign_rerun.py
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
 import cohesive_rheology as cr  # noqa: E402
@@ -93,7 +93,8 @@ def _z(a: pd.Series, ea: pd.Series, b: pd.Series, eb: pd.Series) -> np.ndarray:
 
 
 def compare() -> dict:
-    out: dict = {"script": "validation/dem_campaign_rerun.py", "code_version": code_version(),
+    out: dict = {"script": "validation/studies/dem_campaign_rerun.py",
+                 "code_version": code_version(),
                  "sweeps": {}}
     zs_own, zs_all, ratios, err_ratios = [], [], [], []
     tot = {"old_cpu": 0.0, "new_cpu": 0.0, "old_ps": 0.0, "new_ps": 0.0}

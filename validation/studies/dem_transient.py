@@ -1,7 +1,7 @@
 """Averages after a transient: how often the drift test fires, and what ``transient="auto"`` does.
 
 Issue 3 asks for "averages after a transient, with an honest standard error".  The error-bar
-validation (``validation/dem_error_bars.py``) found a slow transient at the inertial state
+validation (``validation/studies/dem_error_bars.py``) found a slow transient at the inertial state
 (phi = 0.55, gamma_hat = 1e-2, mu = 0.1, Hookean, N = 500): the ensemble p falls by 3.8 +- 1.8 %
 from strain 2-4 to strain 10-12, which a fixed 2-strain transient does not remove.  This script
 
@@ -29,9 +29,9 @@ from strain 2-4 to strain 10-12, which a fixed 2-strain transient does not remov
 
 Usage::
 
-    nice -n 10 python validation/dem_transient.py            # writes data/dem_transient.json
-    python validation/dem_transient.py --seeds 400           # fewer synthetic seeds (faster)
-    python validation/dem_transient.py --reuse-synthetic     # redo the replica part only
+    nice -n 10 python validation/studies/dem_transient.py           # writes data/dem_transient.json
+    python validation/studies/dem_transient.py --seeds 400          # fewer synthetic seeds (faster)
+    python validation/studies/dem_transient.py --reuse-synthetic     # redo the replica part only
 
 Writes ``data/dem_transient.json`` (results and provenance); the synthetic part is
 checkpointed in ``data/dem_transient.partial.json`` and resumes there if killed.
@@ -68,7 +68,7 @@ from cohesive_rheology.dem.stationarity import (
 )
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from dem_error_bars import SERIES, STATES, load_cache
 
@@ -370,7 +370,7 @@ def main(argv: list[str] | None = None) -> int:
     t1 = time.perf_counter()
     rep = replicas()
     meta = {
-        "script": "validation/dem_transient.py",
+        "script": "validation/studies/dem_transient.py",
         "code_version": code_version(),
         "drift_test": {"alpha": DRIFT_ALPHA,
                        "critical": f"Student t, nu = max(n_eff / (2 x {DRIFT_ERR_LOGVAR:g}), "

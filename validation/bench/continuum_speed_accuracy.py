@@ -8,10 +8,10 @@ stable only for dt < phi dz^2 / (2 max tau') (diffusion limit with the tangent v
 report the largest stable step found by bisection, the steps it needs to reach steady state, and
 the implicit solver's single pseudo-time step.
 
-Part 2, banding (plane shear, the case of validation/continuum_plane_shear_bands.py: xi = 2 d,
-H = 100 d): error of the steady banded state against the finest grid (N = 800) versus wall time
-over the number of cells (the mesh series of data/continuum_plane_shear_bands.csv/.npz, run
-first); over the time step: the error tolerance ``time_tol`` of the adaptive implicit steps and
+Part 2, banding (plane shear, the case of validation/studies/continuum_plane_shear_bands.py:
+xi = 2 d, H = 100 d): error of the steady banded state against the finest grid (N = 800) versus
+wall time over the number of cells (the mesh series of data/continuum_plane_shear_bands.csv/.npz,
+run first); over the time step: the error tolerance ``time_tol`` of the adaptive implicit steps and
 fixed implicit steps (too large a fixed step damps the instability, which the solver's stability
 check refuses, or fails in the band-forming transient); explicit forward Euler of the same
 discretisation: its stability limit (grid mode k = 2/dz, diffusion by tau' and the 4th-order
@@ -20,7 +20,7 @@ and the steps it would need to reach steady state.
 
 Writes docs/figures/continuum_speed_accuracy.png and data/continuum_speed_accuracy.csv,
 data/continuum_speed_accuracy_banding.csv (with provenance: code version, engine, parameters,
-wall times). Run: python validation/continuum_speed_accuracy.py [--skip-chute]
+wall times). Run: python validation/bench/continuum_speed_accuracy.py [--skip-chute]
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ from cohesive_rheology.provenance import code_version
 from cohesive_rheology.continuum._local import local_state
 from cohesive_rheology.continuum.chute_reference import bagnold_parameter_set, bagnold_velocity
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 KW = dict(theta_deg=24.0, depth=0.04, diameter=1e-3, density=2500.0, stiffness=1e7)
 
 
@@ -210,7 +210,8 @@ def banding_study():
     npz = ROOT / "data" / "continuum_plane_shear_bands.npz"
     csv = ROOT / "data" / "continuum_plane_shear_bands.csv"
     if not npz.exists():
-        raise SystemExit("run validation/continuum_plane_shear_bands.py first (mesh series)")
+        raise SystemExit("run validation/studies/continuum_plane_shear_bands.py first "
+                         "(mesh series)")
     prof = np.load(npz)
     series = pd.read_csv(csv, comment="#")
     series = series[(series.model == "gradient") & (series.regularization == 1e-3)]

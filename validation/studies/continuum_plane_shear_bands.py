@@ -12,7 +12,7 @@ and rates, interface (10-90 %) width, number of interfaces, wall time. Writes
 data/continuum_plane_shear_bands.csv (with provenance) and .npz (profiles), and
 docs/figures/continuum_plane_shear_mesh.png.
 
-Run: python validation/continuum_plane_shear_bands.py [--quick | --figure-only | --wide]
+Run: python validation/studies/continuum_plane_shear_bands.py [--quick | --figure-only | --wide]
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import cohesive_rheology as cr
 from cohesive_rheology.continuum import equal_area_bands, solve_plane_shear_scaled
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PS4 = dataclasses.replace(cr.parameter_set("hertz-vdw", mu=0.1), alpha_4=0.1,
                           name="hertz-vdw mu=0.1 with alpha_4=0.1 (Table I value; modified)")
 CASE = dict(gap_hat=100.0, gamma_mean=2e-4, bond=1e-5, p_hat=6.8e-6)

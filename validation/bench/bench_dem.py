@@ -28,10 +28,10 @@ date) and ``docs/figures/dem_speed_scaling.png``.
 
 Usage::
 
-    python validation/bench_dem.py                 # both parts
-    python validation/bench_dem.py --part reference --steps 20000
-    python validation/bench_dem.py --part profile
-    python validation/bench_dem.py --part scaling --n-max 64000 --scaling-steps 300
+    python validation/bench/bench_dem.py                 # both parts
+    python validation/bench/bench_dem.py --part reference --steps 20000
+    python validation/bench/bench_dem.py --part profile
+    python validation/bench/bench_dem.py --part scaling --n-max 64000 --scaling-steps 300
 
 The machine should be otherwise idle: the numbers are wall-clock rates.
 """
@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 # benchmark the working tree, not an installed copy of the package
 sys.path.insert(0, str(ROOT))
 REF_CSV = ROOT / "data" / "bench_dem_reference.csv"

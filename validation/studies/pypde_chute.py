@@ -7,7 +7,7 @@ with the semi-analytic :func:`~cohesive_rheology.continuum.chute_quadrature`, fo
 case of the continuum tests (hertz-vdw mu = 0.1, theta = 24 deg, depth 40 d, d = 1 mm,
 rho_s = 2500 kg/m^3, k = 1e7 Pa) at several mesh sizes. Prints one table row per mesh.
 
-Run: ``python validation/pypde_chute.py [--cells 50 100 200]``.
+Run: ``python validation/studies/pypde_chute.py [--cells 50 100 200]``.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ import cohesive_rheology as cr
 from cohesive_rheology.continuum import chute_quadrature, solve_chute
 from cohesive_rheology.provenance import code_version
 
-EXAMPLE = Path(__file__).resolve().parents[1] / "docs" / "examples" / "pypde_chute.py"
+EXAMPLE = Path(__file__).resolve().parents[2] / "docs" / "examples" / "pypde_chute.py"
 KW = dict(theta_deg=24.0, depth=0.04, diameter=1e-3, density=2500.0, stiffness=1e7)
 
 

@@ -11,7 +11,7 @@ Writes ``data/dem_homogeneity.csv`` (+ JSON provenance) and ``docs/figures/dem_h
 
 Usage::
 
-    python validation/dem_homogeneity.py          # N = 1000, strain 6 (a few minutes)
+    python validation/studies/dem_homogeneity.py          # N = 1000, strain 6 (a few minutes)
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from cohesive_rheology.dem import Scene, run
 from cohesive_rheology.dem.result import HOMOGENEITY_PHI_TOL, HOMOGENEITY_VELOCITY_TOL
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "data" / "dem_homogeneity.csv"
 META = ROOT / "data" / "dem_homogeneity.json"
 FIG = ROOT / "docs" / "figures" / "dem_homogeneity.png"
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
         w.writeheader()
         w.writerows(rows)
     META.write_text(json.dumps({
-        "script": "validation/dem_homogeneity.py", "engine": "builtin",
+        "script": "validation/studies/dem_homogeneity.py", "engine": "builtin",
         "code_version": code_version(), "strain": args.strain,
         "profiles": {f"{r.scene.gamma_hat:g}": {k: np.asarray(v).tolist() for k, v in r.profiles.items()}
                      for r in results},

@@ -30,10 +30,10 @@ The s_max and the inertial N references are pooled from two independent packings
 
 Usage::
 
-    python validation/dem_speed_accuracy.py             # run what is missing, write data + chart
-    python validation/dem_speed_accuracy.py --replot    # no runs: re-analyse the cache
-    python validation/dem_speed_accuracy.py --plan      # list the points and the cache state
-    python validation/dem_speed_accuracy.py --throughput  # particle-steps/s over s_max
+    python validation/bench/dem_speed_accuracy.py          # run what is missing, write data + chart
+    python validation/bench/dem_speed_accuracy.py --replot    # no runs: re-analyse the cache
+    python validation/bench/dem_speed_accuracy.py --plan      # list the points and the cache state
+    python validation/bench/dem_speed_accuracy.py --throughput  # particle-steps/s over s_max
 """
 
 from __future__ import annotations
@@ -43,7 +43,6 @@ import csv
 import hashlib
 import json
 import math
-import os
 import platform
 import sys
 import time
@@ -56,8 +55,13 @@ from cohesive_rheology.dem.builtin import DEMBlowUpError
 from cohesive_rheology.dem.result import result_from_samples
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # validation/: series_cache
+import series_cache  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
 SERIES = ROOT / "data" / "dem_speed_accuracy_series.npz"
+#: record fields kept as arrays in SERIES: (name in the file, dtype)
+SERIES_ARRAYS = {"strain_series": ("strain", float), "stress_series": ("stress", float)}
 DATA = ROOT / "data" / "dem_speed_accuracy.csv"
 META = ROOT / "data" / "dem_speed_accuracy.json"
 FIG = ROOT / "docs" / "figures" / "dem_speed_accuracy.png"
@@ -123,32 +127,12 @@ def key_of(scene: Scene, params: dict) -> str:
 
 # ------------------------------------------------------------------------------ cache
 def load_cache() -> dict[str, dict]:
-    if not SERIES.exists():
-        return {}
-    out: dict[str, dict] = {}
-    with np.load(SERIES, allow_pickle=False) as z:
-        index = json.loads(str(z["index"]))
-        for key, rec in index.items():
-            if rec.get("failed"):
-                out[key] = rec
-            else:
-                out[key] = {**rec, "strain_series": z[key + "__strain"],
-                            "stress_series": z[key + "__stress"]}
-    return out
+    """``{key: record}`` of the simulated points (a failed one without its series)."""
+    return series_cache.load(SERIES, {f: a for f, (a, _) in SERIES_ARRAYS.items()})
 
 
 def save_cache(cache: dict[str, dict]) -> None:
-    arrays: dict[str, np.ndarray] = {}
-    index: dict[str, dict] = {}
-    for key, rec in cache.items():
-        if not rec.get("failed"):
-            arrays[key + "__strain"] = np.asarray(rec["strain_series"], dtype=float)
-            arrays[key + "__stress"] = np.asarray(rec["stress_series"], dtype=float)
-        index[key] = {k: v for k, v in rec.items() if k not in ("strain_series", "stress_series")}
-    SERIES.parent.mkdir(parents=True, exist_ok=True)
-    tmp = SERIES.with_name(SERIES.name + ".tmp.npz")
-    np.savez_compressed(tmp, index=np.array(json.dumps(index)), **arrays)
-    os.replace(tmp, SERIES)
+    series_cache.save(SERIES, cache, SERIES_ARRAYS)
 
 
 def simulate(scene: Scene, params: dict, workdir: Path, key: str) -> dict:
@@ -296,7 +280,7 @@ def write_outputs(rows: list[dict], cache: dict[str, dict], wall_total: float) -
     v = verdict(rows)
     versions = sorted({str(r.get("code_version")) for r in cache.values()})
     META.write_text(json.dumps({
-        "script": "validation/dem_speed_accuracy.py",
+        "script": "validation/bench/dem_speed_accuracy.py",
         "code_version_runs": versions,
         "code_version_analysis": code_version(),
         "engine": "builtin",

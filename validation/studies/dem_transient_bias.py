@@ -21,7 +21,7 @@ Usage::
     cohesive-rheology sweep data/transient_bias/inertial-mu0.1-transient6.toml --workers 1
     cohesive-rheology sweep data/transient_bias/inertial-mu0.1-seeds-transient2.toml   # optional
     cohesive-rheology sweep data/transient_bias/inertial-mu0.1-seeds-transient6.toml   # optional
-    python validation/dem_transient_bias.py
+    python validation/studies/dem_transient_bias.py
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ import pandas as pd
 import cohesive_rheology as cr
 from cohesive_rheology import calibration as cal
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ORIG = ROOT / "data" / "dem" / "inertial-mu0.1.csv"
 LONG = ROOT / "data" / "transient_bias" / "inertial-mu0.1-transient6.csv"
 SEEDS2 = ROOT / "data" / "transient_bias" / "inertial-mu0.1-seeds-transient2.csv"
@@ -147,7 +147,7 @@ def main() -> dict:
           f"(errors combined as independent: an upper bound, the pairs share packings)")
     srcs = [p for p in (SEEDS2, SEEDS6) if p.exists()]
     out = {
-        "script": "validation/dem_transient_bias.py",
+        "script": "validation/studies/dem_transient_bias.py",
         "code_version": cr.__version__,
         "runs_2": [str(p.relative_to(ROOT)) for p in (ORIG, SEEDS2) if p.exists()],
         "runs_6": [str(p.relative_to(ROOT)) for p in (LONG, SEEDS6) if p.exists()],

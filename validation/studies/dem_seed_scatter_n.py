@@ -16,7 +16,7 @@ sizes, with the 1/sqrt(N) expectation beside the N = 2000 value.  Writes
 Usage::
 
     cohesive-rheology sweep data/replicas_n2000/vdw-mu0.1-N2000.toml --workers 2
-    python validation/dem_seed_scatter_n.py
+    python validation/studies/dem_seed_scatter_n.py
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ import cohesive_rheology as cr
 from cohesive_rheology import calibration as cal
 from cohesive_rheology.dem import pool_replicas
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SMALL = ROOT / "data" / "dem" / "replicas-mu0.1.csv"
 LARGE = ROOT / "data" / "replicas_n2000" / "vdw-mu0.1-N2000.csv"
 OUT = ROOT / "data" / "replicas_n2000" / "summary.json"
@@ -68,7 +68,8 @@ def _rel_part(q) -> tuple[float, float]:
 def main() -> dict:
     if not LARGE.exists():
         raise SystemExit(f"{LARGE} missing: run `cohesive-rheology sweep {LARGE.with_suffix('.toml')}` first")
-    out: dict = {"script": "validation/dem_seed_scatter_n.py", "code_version": cr.__version__,
+    out: dict = {"script": "validation/studies/dem_seed_scatter_n.py",
+                 "code_version": cr.__version__,
                  "state": STATE, "sizes": {}}
     pooled = {}
     for n, path in ((500, SMALL), (2000, LARGE)):

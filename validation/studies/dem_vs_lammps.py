@@ -28,9 +28,9 @@ Outputs
 
 Usage::
 
-    nice -n 10 python validation/dem_vs_lammps.py            # the campaign (resumable)
-    python validation/dem_vs_lammps.py --report              # table and figure from the CSV
-    python validation/dem_vs_lammps.py --quick               # smoke test: N = 500, short runs
+    nice -n 10 python validation/studies/dem_vs_lammps.py            # the campaign (resumable)
+    python validation/studies/dem_vs_lammps.py --report              # table and figure from the CSV
+    python validation/studies/dem_vs_lammps.py --quick             # smoke test: N = 500, short runs
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 DATA = ROOT / "data" / "dem_vs_lammps.csv"
 SUMMARY = ROOT / "data" / "dem_vs_lammps_summary.csv"
 FIGURE = ROOT / "docs" / "figures" / "dem_vs_lammps.png"

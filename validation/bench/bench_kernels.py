@@ -15,7 +15,7 @@ cohesion, 20 % within 1e-10 of phi_c), hookean-vdw mu = 0.1. Each timing is the 
 the call overhead is negligible). Prints a table and the load average (the numbers are only as
 quiet as the machine).
 
-Run: ``python validation/bench_kernels.py [--n 1000000] [--repeat 5]``.
+Run: ``python validation/bench/bench_kernels.py [--n 1000000] [--repeat 5]``.
 """
 
 from __future__ import annotations

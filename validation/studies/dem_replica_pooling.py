@@ -1,6 +1,6 @@
 """Do pooled replica errors predict the scatter of pooled means?  (No new DEM runs.)
 
-``validation/dem_error_bars.py`` found that long runs (strain 12, averages over the last 10,
+``validation/studies/dem_error_bars.py`` found that long runs (strain 12, averages over the last 10,
 N = 500) at the quasistatic state (phi = 0.64, gamma_hat = 1e-3, Hookean, mu = 0.1)
 understate the scatter between packings by 1.3-1.46x: the seeds differ by an extra ~1 % (p)
 and ~1.7 % (tau) that one run's blocking error cannot see.  The remedy is several packings and
@@ -30,7 +30,7 @@ is shown as a control.
 
 Usage::
 
-    python validation/dem_replica_pooling.py
+    python validation/studies/dem_replica_pooling.py
 
 Writes ``data/dem_replica_pooling.json`` (results and provenance).
 """
@@ -41,7 +41,6 @@ import argparse
 import hashlib
 import json
 import math
-import os
 import platform
 import sys
 import time
@@ -57,8 +56,13 @@ from cohesive_rheology.dem.replicas import pool_replicas, pool_values
 from cohesive_rheology.dem import result_from_samples
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # validation/: series_cache
+import series_cache  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
 SERIES = ROOT / "data" / "dem_error_bars_series.npz"
+#: record fields kept as arrays in SERIES and STATE_SERIES, with their names in the files
+SERIES_ARRAYS = {"strain": "strain", "stress": "stress"}
 META_IN = ROOT / "data" / "dem_error_bars.json"
 OUT = ROOT / "data" / "dem_replica_pooling.json"
 
@@ -98,18 +102,11 @@ N_PARTITIONS = 2000
 
 
 def load_long_replicas(state: str) -> list[dict]:
-    """The cached long-run records of ``state`` (format of ``validation/dem_error_bars.py``:
+    """The cached long-run records of ``state`` (format of ``validation/studies/dem_error_bars.py``:
     an ``index`` JSON plus ``<state>__long__<seed>__strain`` and ``__stress`` arrays, the
     stress as xx, yy, zz, xy, xz, yz, kept so: :func:`result_from_samples` takes that form)."""
-    out = []
-    with np.load(SERIES, allow_pickle=False) as z:
-        index = json.loads(str(z["index"]))
-        for key, rec in index.items():
-            if rec.get("state") != state or rec.get("runset") != "long":
-                continue
-            tag = key.replace("/", "__")
-            out.append({**rec, "strain": np.asarray(z[tag + "__strain"], dtype=float),
-                        "stress": np.asarray(z[tag + "__stress"], dtype=float)})
+    out = [rec for rec in series_cache.load(SERIES, SERIES_ARRAYS).values()
+           if rec.get("state") == state and rec.get("runset") == "long"]
     out.sort(key=lambda r: r["seed"])
     return out
 
@@ -222,29 +219,12 @@ def analyse_state(state: str, rng: np.random.Generator) -> dict:
 # ------------------------------------------------------------------------------ new states
 def load_state_cache() -> dict[str, dict]:
     """``{"<state>/<seed>": record}`` of the new-state replicas (series as (n, 6) stress)."""
-    if not STATE_SERIES.exists():
-        return {}
-    out: dict[str, dict] = {}
-    with np.load(STATE_SERIES, allow_pickle=False) as z:
-        index = json.loads(str(z["index"]))
-        for key, rec in index.items():
-            tag = key.replace("/", "__")
-            out[key] = {**rec, "strain": np.asarray(z[tag + "__strain"], dtype=float),
-                        "stress": np.asarray(z[tag + "__stress"], dtype=float)}
-    return out
+    return series_cache.load(STATE_SERIES, SERIES_ARRAYS)
 
 
 def save_state_cache(cache: dict[str, dict]) -> None:
-    arrays: dict[str, np.ndarray] = {}
-    index: dict[str, dict] = {}
-    for key, rec in cache.items():
-        tag = key.replace("/", "__")
-        arrays[tag + "__strain"] = np.asarray(rec["strain"], dtype=float)
-        arrays[tag + "__stress"] = np.asarray(rec["stress"], dtype=np.float32)
-        index[key] = {k: v for k, v in rec.items() if k not in ("strain", "stress")}
-    tmp = STATE_SERIES.with_name(STATE_SERIES.name + ".tmp.npz")
-    np.savez_compressed(tmp, index=np.array(json.dumps(index)), **arrays)
-    os.replace(tmp, STATE_SERIES)
+    series_cache.save(STATE_SERIES, cache,
+                      {"strain": ("strain", float), "stress": ("stress", np.float32)})
 
 
 def _six(st: np.ndarray) -> np.ndarray:
@@ -413,20 +393,13 @@ def v0_states(cache: dict[str, dict]) -> dict[str, dict]:
     cached series.  What a run of the campaign's first pass (data/dem_v0/*.csv, all run before
     b433889) misses: the estimator's deficit at short windows and the seed-to-seed part
     together."""
-    if str(ROOT / "validation") not in sys.path:
-        sys.path.insert(0, str(ROOT / "validation"))
     out: dict[str, dict] = {}
     groups: dict[str, list[dict]] = {}
-    with np.load(SERIES, allow_pickle=False) as z:
-        index = json.loads(str(z["index"]))
-        for key, rec in index.items():
-            runset = rec.get("runset", "short")
-            if runset != "short":
-                continue
-            tag = key.replace("/", "__")
-            groups.setdefault(rec["state"], []).append(
-                _v0_errors(np.asarray(z[tag + "__strain"], dtype=float), _six(z[tag + "__stress"]),
-                           float(rec.get("average_strain", 2.0))))
+    for rec in series_cache.load(SERIES, SERIES_ARRAYS).values():
+        if rec.get("runset", "short") != "short":
+            continue
+        groups.setdefault(rec["state"], []).append(
+            _v0_errors(rec["strain"], _six(rec["stress"]), float(rec.get("average_strain", 2.0))))
     for state, recs in cache_groups(cache).items():
         groups[state] = [_v0_errors(r["strain"], r["stress"], r["average_strain_run"])
                          for r in recs]
@@ -471,12 +444,13 @@ def write_seed_table(states: dict[str, dict], code_ver: str,
         sc = res["scene"]
         if state in ("quasistatic", "inertial"):
             length = f"strain {res['strain']:g}, averages over the last {res['average_strain']:g}"
-            src = "data/dem_error_bars_series.npz (validation/dem_error_bars.py, long runs)"
+            src = "data/dem_error_bars_series.npz (validation/studies/dem_error_bars.py, long runs)"
         else:
             length = (f"campaign length: strain {RUN_SETTINGS['strain']:g} (averages over the last "
                       f"{RUN_SETTINGS['average_strain']:g}) to {RUN_SETTINGS['max_strain']:g} at "
                       f"target_rel_err {RUN_SETTINGS['target_rel_err']:g}")
-            src = "data/dem_replica_states_series.npz (validation/dem_replica_pooling.py --run)"
+            src = ("data/dem_replica_states_series.npz "
+                   "(validation/studies/dem_replica_pooling.py --run)")
         for q in TABLE_QUANTITIES:
             rows.append(seed_table_row(**_table_row(state, q, res["all_replicas"][q], sc),
                                        run_length=length, status="measured", source=src,
@@ -492,7 +466,7 @@ def write_seed_table(states: dict[str, dict], code_ver: str,
                             else "campaign length (as the current rows)"),
                 status="measured",
                 source=("errors re-estimated from the cached series with the estimator before "
-                        "b433889 (validation/dem_error_bars.py block_average_v0)"),
+                        "b433889 (validation/studies/dem_error_bars.py block_average_v0)"),
                 code_version=code_ver, errors="v0"))
     rows = write_seed_scatter(rows, SEED_TABLE, intermediate_from="quasistatic")
     return rows
@@ -559,7 +533,7 @@ def main(argv: list[str] | None = None) -> int:
     wall = time.perf_counter() - t0
     sha = hashlib.sha256(SERIES.read_bytes()).hexdigest()
     OUT.write_text(json.dumps({
-        "script": "validation/dem_replica_pooling.py",
+        "script": "validation/studies/dem_replica_pooling.py",
         "code_version": code_version(),
         "code_version_note": ("code_version is that of the imported package (run with "
                               "PYTHONPATH=<frozen worktree> it is the engine snapshot the "
@@ -568,7 +542,8 @@ def main(argv: list[str] | None = None) -> int:
         "inputs": {"series": str(SERIES.relative_to(ROOT)), "series_sha256": sha,
                    "replica_provenance": str(META_IN.relative_to(ROOT)),
                    "runset": "long (strain 12, averages over the last 10)"},
-        "engine": "builtin (replicas run by validation/dem_error_bars.py; no new DEM runs here)",
+        "engine": ("builtin (replicas run by validation/studies/dem_error_bars.py; no new DEM "
+                   "runs here)"),
         "estimator": "installed result_from_samples re-applied to the cached series",
         "definitions": {
             "ratio_pooled": "std(group means, ddof=1) / rms(pooled sem of each group)",
@@ -582,9 +557,10 @@ def main(argv: list[str] | None = None) -> int:
         "states": states,
         "new_states": {
             "description": ("seed replicas at the campaign's run length, run by "
-                            "validation/dem_replica_pooling.py --run from a frozen snapshot of "
-                            "the engine (package_path_runs, code_version_runs); values as the "
-                            "engine reported them; inhomogeneous replicas kept out (excluded)"),
+                            "validation/studies/dem_replica_pooling.py --run from a frozen "
+                            "snapshot of the engine (package_path_runs, code_version_runs); "
+                            "values as the engine reported them; inhomogeneous replicas kept "
+                            "out (excluded)"),
             "series": str(STATE_SERIES.relative_to(ROOT)),
             "series_sha256": (hashlib.sha256(STATE_SERIES.read_bytes()).hexdigest()
                               if STATE_SERIES.exists() else None),

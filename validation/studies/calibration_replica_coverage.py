@@ -14,10 +14,10 @@ Student-t with 6 degrees of freedom (lmfit scales the covariance by the reduced 
 
 Usage::
 
-    python validation/calibration_replica_coverage.py [--trials 1000]
+    python validation/studies/calibration_replica_coverage.py [--trials 1000]
 
 Writes ``data/calibration_replica_coverage.json`` (rates, their binomial errors, provenance);
-``validation/calibrate_campaign.py`` quotes it in ``docs/calibration.md``.
+``validation/studies/calibrate_campaign.py`` quotes it in ``docs/calibration.md``.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ import cohesive_rheology as cr
 from cohesive_rheology import calibration as cal
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "data" / "calibration_replica_coverage.json"
 PHIS = (0.62, 0.625, 0.63, 0.635, 0.64, 0.645, 0.65, 0.66)
 SEED_PART, OWN = 0.02, 0.005
@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = [coverage(mode, m, args.trials, rng) for mode, ms in SETTINGS.items() for m in ms]
     nominal = 2 * stats.t.cdf(1.0, len(PHIS) - 2) - 1
     OUT.write_text(json.dumps({
-        "script": "validation/calibration_replica_coverage.py",
+        "script": "validation/studies/calibration_replica_coverage.py",
         "code_version": code_version(),
         "setup": {"phis": PHIS, "gamma_hat": 1e-5, "seed_part": SEED_PART, "own_error": OWN,
                   "step": "quasistatic", "constant": "eps", "rel_floor": 0.0,
