@@ -127,13 +127,14 @@ def test_shapes_and_types():
 
 
 def test_figure_script_runs(tmp_path, monkeypatch):
-    """Smoke test of validation/fig_well_posedness.py on its coarse grid."""
+    """Smoke test of validation/figures/fig_well_posedness.py on its coarse grid."""
     pytest.importorskip("matplotlib")
     import runpy
     import sys
     from pathlib import Path
 
-    script = Path(__file__).resolve().parents[1] / "validation" / "fig_well_posedness.py"
+    script = (Path(__file__).resolve().parents[1] / "validation" / "figures"
+              / "fig_well_posedness.py")
     out = tmp_path / "wp.png"
     monkeypatch.setattr(sys, "argv", [str(script), "--fast", "--out", str(out)])
     runpy.run_path(str(script), run_name="__main__")

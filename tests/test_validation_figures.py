@@ -28,8 +28,18 @@ def figure_modules():
     sys.path.remove(str(FIGURES))
 
 
-def test_the_figure_scripts_are_found():
+#: scripts of the folder that are not paper figures, with the test that runs each
+OTHER_SCRIPTS = {
+    "fig_common": "helpers, run by every figure script",
+    "fig_all": "test_fig_all_draws_the_scripts below",
+    "fig_well_posedness": "tests/test_closures_wellposed.py::test_figure_script_runs",
+}
+
+
+def test_every_script_of_the_folder_has_a_smoke_test():
     assert len(SCRIPTS) >= 8 and "fig01_pressure_regimes" in SCRIPTS
+    found = {p.stem for p in FIGURES.glob("*.py")}
+    assert found - set(SCRIPTS) == set(OTHER_SCRIPTS), "a new script needs a smoke test"
 
 
 @pytest.mark.parametrize("name", SCRIPTS)
@@ -47,3 +57,14 @@ def test_figure_script_runs_from_the_command_line(tmp_path):
     subprocess.run([sys.executable, str(script), "--out", str(tmp_path)], check=True,
                    cwd=tmp_path, capture_output=True, timeout=600)
     assert (tmp_path / "fig11_stress_ratio.png").stat().st_size > 30_000
+
+
+def test_fig_all_draws_the_scripts(tmp_path, figure_modules, monkeypatch):
+    """fig_all finds every figure script and draws them (here two of them, for time)."""
+    import fig_all
+
+    assert fig_all.SCRIPTS == SCRIPTS
+    monkeypatch.setattr(fig_all, "SCRIPTS", ["fig07_pressure_collapse", "fig09_cohesive_pressure"])
+    fig_all.main(tmp_path)
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == [
+        "fig07_pressure_collapse.png", "fig09_cohesive_pressure.png"]

@@ -11,7 +11,7 @@ constants) and Bo* (columns), every state (phi, gamma_hat) is classed as
 * banding: d tau / d gamma_hat < 0 at fixed p (non-monotone flow curve; also ill posed).
 
 Writes docs/figures/well_posedness.png and prints the share of each class per panel (over the
-log-uniform grid shown). Run: python validation/fig_well_posedness.py [--fast]
+log-uniform grid shown). Run: python validation/figures/fig_well_posedness.py [--fast]
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 
 import cohesive_rheology as cr  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "docs" / "figures" / "well_posedness.png"
 SETS = (("hookean-vdw", 0.1), ("hertz-vdw", 0.1), ("hookean-rognon", 0.1))
 BONDS = (0.0, 5e-6, 5e-5)
