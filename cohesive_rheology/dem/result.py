@@ -169,7 +169,7 @@ class ShearResult:
     converged : bool
         Whether the error of p is model-free (blocking plateau, series > 50 integrated
         times).  False: it comes from the correlation model fitted to the blocking curve --
-        right on average (``validation/dem_error_bars.py``) but itself uncertain by about
+        right on average (``validation/studies/dem_error_bars.py``) but itself uncertain by about
         ``1/sqrt(n_eff)``; z-scores of such runs have heavier tails than a Gaussian.
     stationary : bool or None
         Whether the averaging window passed the stationarity test (:func:`drift_test`,

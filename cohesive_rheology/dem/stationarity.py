@@ -40,7 +40,7 @@ __all__ = [
 #: quantile of Student's t (``nu = max(n_eff / 6, 4)`` of the reference part) is not
 #: stationary.  0.0027 is the 3-sigma level of a Gaussian (``z_crit`` 3.3 for windows 200
 #: correlation times long, 4.2 for 50, 6.6 for 8-15).  False-alarm rates on stationary series:
-#: docs/validation/dem.md, "Transients" (``validation/dem_transient.py``).
+#: docs/validation/dem.md, "Transients" (``validation/studies/dem_transient.py``).
 DRIFT_ALPHA = 0.0027
 #: Fractions of the window compared by :func:`drift_test` (Geweke 1992: first 10 %, last 50 %).
 DRIFT_FIRST = 0.1

@@ -463,8 +463,8 @@ def blocking_plateau_sem(x: np.ndarray) -> float:
     plateau the largest error of the levels with at least 8 blocks.  The larger of that and
     Sokal's windowed estimate ``sqrt(var tau_int / n)`` (:func:`integrated_time`) is returned.
     For series only a few correlation times long it is biased low (see
-    :func:`block_average`, which corrects for that); ``validation/dem_error_bars.py`` compares
-    the two on replica series.
+    :func:`block_average`, which corrects for that); ``validation/studies/dem_error_bars.py``
+    compares the two on replica series.
 
     Parameters
     ----------
