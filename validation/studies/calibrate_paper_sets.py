@@ -33,7 +33,7 @@ error, the paper's value, the difference in combined errors).
 
 Usage::
 
-    python validation/calibrate_paper_sets.py [--only hertz|rognon|hertz-mu] [--free-phi-c]
+    python validation/studies/calibrate_paper_sets.py [--only hertz|rognon|hertz-mu] [--free-phi-c]
 """
 
 from __future__ import annotations
@@ -46,7 +46,7 @@ from pathlib import Path
 import cohesive_rheology as cr
 from cohesive_rheology import calibration as cal
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FITS = ROOT / "data" / "fits"
 HOOKEAN_NONCOHESIVE = ["data/dem/inertial-mu0.1-N2000.csv", "data/dem/quasistatic-mu0.1-N2000.csv",
                        "data/dem/critical-mu0.1-N2000.csv"]

@@ -12,8 +12,8 @@ mesh: velocity at the faces, selected stress, lever-rule band width.
 Writes data/continuum_refinement_<part>.csv with provenance columns (code version, engine,
 parameters, wall time) and prints the tables with observed orders log2(e_N / e_2N).
 
-    python validation/continuum_refinement.py chute [N ...] [case-prefix ...]
-    python validation/continuum_refinement.py plane-shear [N ...]
+    python validation/studies/continuum_refinement.py chute [N ...] [case-prefix ...]
+    python validation/studies/continuum_refinement.py plane-shear [N ...]
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ import cohesive_rheology as cr
 from cohesive_rheology.continuum import chute_quadrature, solve_chute, solve_plane_shear_scaled
 from cohesive_rheology.provenance import code_version
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GEOM = dict(depth=0.04, diameter=1e-3, density=2500.0)
 CHUTE_CASES = {
     "noncohesive (hertz-vdw, Bo*=0, 24 deg)":

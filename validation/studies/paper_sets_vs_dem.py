@@ -19,7 +19,7 @@ Writes ``data/paper_sets_vs_dem.csv`` (one row per state) and prints the tables 
 
 Usage::
 
-    python validation/paper_sets_vs_dem.py
+    python validation/studies/paper_sets_vs_dem.py
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ import cohesive_rheology as cr
 from cohesive_rheology.calibration import good_points, regime_shares
 from cohesive_rheology.dem import Scene
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 OUT = ROOT / "data" / "paper_sets_vs_dem.csv"
 MU = 0.1
 
