@@ -166,7 +166,8 @@ def dem_points(data_dir: Path, ps: ParameterSet, n_particles: int = 2000):
     """Good DEM runs of ``data_dir/*.csv`` that match a parameter set's contact, cohesion, mu.
 
     Returns a pandas DataFrame (possibly empty), or None when pandas or the folder is missing.
-    Failed and inhomogeneous runs (status != "ok") are left out.
+    Failed and inhomogeneous runs (status != "ok") and sweep dry-run rows (engine ``"model"``,
+    closure values) are left out.
     """
     data_dir = Path(data_dir)
     files = sorted(data_dir.glob("*.csv")) if data_dir.is_dir() else []
@@ -180,7 +181,9 @@ def dem_points(data_dir: Path, ps: ParameterSet, n_particles: int = 2000):
     df = pd.concat([f for f in frames if {"phi", "gamma_hat", "bond", "status"} <= set(f)],
                    ignore_index=True)
     cohesion = ("none", ps.cohesion)
-    sel = df[(df["status"] == "ok") & np.isclose(df["mu"], ps.mu) & (df["contact"] == ps.contact)
+    real = (df["engine"].astype(str) != "model") if "engine" in df else True  # no dry-run rows
+    sel = df[real & (df["status"] == "ok") & np.isclose(df["mu"], ps.mu)
+             & (df["contact"] == ps.contact)
              & df["cohesion"].isin(cohesion) & (df["n_particles"] == n_particles)]
     return sel.reset_index(drop=True)
 

@@ -26,6 +26,22 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
 """
 
 
+def as_dem_rows(csv):
+    """A copy of a dry run's CSV whose closure rows stand in for DEM rows.
+
+    Dry-run rows (engine ``"model"``) never enter a fit; relabelling a copy's engine is the
+    test's explicit way to run the procedure on synthetic data of a known parameter set.
+    """
+    import pandas as pd
+
+    df = pd.read_csv(csv)
+    assert (df["engine"] == "model").all()
+    df["engine"] = "builtin"
+    out = csv.with_name(csv.stem + "_as_dem.csv")
+    df.to_csv(out, index=False)
+    return out
+
+
 def parser():
     return build_parser()
 
@@ -44,7 +60,7 @@ def test_sweep_dry_run_then_calibrate(tmp_path, capsys):
     assert "15 already done" in capsys.readouterr().out
     fit = tmp_path / "fit.json"
     rows = tmp_path / "rows.csv"
-    args = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+    args = p.parse_args(["calibrate", str(as_dem_rows(out)),
                          "--set", "hertz-vdw", "--mu", "0.1",
                          "--steps", "inertial", "--out", str(fit), "--rows", str(rows),
                          "--table"])
@@ -65,8 +81,24 @@ def test_calibrate_reports_missing_data(tmp_path, capsys):
     a = p.parse_args(["sweep", str(toml), "--dry-run", "--workers", "0", "--no-progress",
                       "--output", str(out)])
     a.func(a)
-    a = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+    a = p.parse_args(["calibrate", str(as_dem_rows(out)),
                          "--set", "hertz-vdw", "--steps", "inertial"])
     assert a.func(a) == 2
     err = capsys.readouterr().err
     assert "phi_c, chi, alpha_inert" in err and "--skip-missing" in err
+
+
+def test_calibrate_never_fits_dry_run_rows(tmp_path, capsys):
+    """A CSV of dry-run rows only (engine 'model') leaves nothing to fit: the command says so."""
+    toml = tmp_path / "s.toml"
+    out = tmp_path / "s.csv"
+    toml.write_text(TOML.format(out=out))
+    p = parser()
+    a = p.parse_args(["sweep", str(toml), "--dry-run", "--workers", "0", "--no-progress",
+                      "--output", str(out)])
+    assert a.func(a) == 0
+    capsys.readouterr()
+    a = p.parse_args(["calibrate", str(out), "--set", "hertz-vdw", "--mu", "0.1",
+                      "--steps", "inertial"])
+    assert a.func(a) == 2
+    assert "the data have 0 points" in capsys.readouterr().err

@@ -27,6 +27,22 @@ BASE = cr.parameter_set("hookean-vdw", 0.1)
 ALL_ZERO = {r: (0.0, 0.0) for r in cal.SEED_REGIMES}
 
 
+def as_dem_rows(csv):
+    """A copy of a dry run's CSV whose closure rows stand in for DEM rows.
+
+    Dry-run rows (engine ``"model"``) never enter a fit; relabelling a copy's engine is the
+    test's explicit way to run the procedure on synthetic data of a known parameter set.
+    """
+    import pandas as pd
+
+    df = pd.read_csv(csv)
+    assert (df["engine"] == "model").all()
+    df["engine"] = "builtin"
+    out = csv.with_name(csv.stem + "_as_dem.csv")
+    df.to_csv(out, index=False)
+    return out
+
+
 def row(seed=1, phi=0.64, gamma_hat=1e-3, bond=0.0, p=0.012, pe=2e-4, eta=0.26, ee=3e-3,
         engine="builtin", **scene):
     sc = Scene(phi=phi, gamma_hat=gamma_hat, bond=bond, cohesion="vdw" if bond else "none",
@@ -312,7 +328,7 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
     fits = {}
     for tag, extra in (("pooled", []), ("single", ["--no-pool-seeds", "--seed-error", "off"])):
         f = tmp_path / f"{tag}.json"
-        args = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+        args = p.parse_args(["calibrate", str(as_dem_rows(out)),
                          "--steps", "inertial", "--out", str(f),
                              *extra])
         assert args.func(args) == 0
@@ -326,7 +342,7 @@ gamma_hat = [1e-5, 3e-5, 1e-4]
     # the 1/N scaling of the seed part is on by default and can be switched off
     assert fits["pooled"]["options"]["seed_scale_with_n"] is True
     f = tmp_path / "unscaled.json"
-    args = p.parse_args(["calibrate", str(out), "--dry-run-rows",
+    args = p.parse_args(["calibrate", str(as_dem_rows(out)),
                          "--steps", "inertial", "--out", str(f),
                          "--no-seed-scale-with-n"])
     assert args.func(args) == 0

@@ -86,8 +86,7 @@ def with_error_estimators(df, *, on_unknown: str = "warn"):
 
 
 def good_points(df, *, mu: float | None = None, contact: str | None = None,
-                cohesion: str | None = None, n_particles: int | None = None,
-                dry_run_rows: bool = False):
+                cohesion: str | None = None, n_particles: int | None = None):
     """Rows usable in a fit: DEM rows (never a dry run's engine ``"model"``), status ok,
     homogeneous, finite positive p with finite error; of
     rows that repeat one scene, seed and engine (one initial packing; with the same code one
@@ -104,9 +103,6 @@ def good_points(df, *, mu: float | None = None, contact: str | None = None,
     n_particles : int, optional
         Keep only runs with this many particles (phi_c shifts with the system size, so a fit
         should not mix sizes).
-    dry_run_rows : bool
-        Keep the rows of a sweep dry run (engine ``"model"``, closure values); only to check
-        the procedure on synthetic data.  Default False: they never enter a fit.
 
     Returns
     -------
@@ -136,7 +132,7 @@ def good_points(df, *, mu: float | None = None, contact: str | None = None,
             excluded[reason] = excluded.get(reason, 0) + n
         keep = keep & ~mask
 
-    if "engine" in d and not dry_run_rows:
+    if "engine" in d:
         drop(d["engine"].astype(str) == "model",
              "dry-run row (engine 'model': closure values, not DEM data)")
     if "status" in d:

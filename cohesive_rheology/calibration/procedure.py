@@ -109,8 +109,7 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
               fixed: Sequence[str] = (), n_particles: int | None = None,
               pool_seeds: bool = True, seed_error: Any = "measured",
               min_scatter_replicas: int = 8,
-              seed_scale_with_n: bool = True,
-              dry_run_rows: bool = False) -> CalibrationResult:
+              seed_scale_with_n: bool = True) -> CalibrationResult:
     """Run the Appendix B procedure on a DEM dataset.
 
     Parameters
@@ -161,10 +160,6 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
     seed_scale_with_n : bool
         Scale the table's seed-to-seed variance (measured at N = 500) to each run's number of
         particles as 1/N (:func:`seed_scatter`; default True).
-    dry_run_rows : bool
-        Fit the rows of a sweep dry run (engine ``"model"``: closure values, no DEM) too; only
-        for checking the procedure on synthetic data (default False: they are dropped, see
-        :func:`good_points`).
 
     Returns
     -------
@@ -202,7 +197,7 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
         if getattr(base, n) is None:
             raise ValueError(f"base set {base.name!r} lacks {n}: a starting value is needed")
     good = good_points(df, mu=base.mu, contact=base.contact, cohesion=base.cohesion,
-                       n_particles=n_particles, dry_run_rows=dry_run_rows)
+                       n_particles=n_particles)
     good = replica_errors(good, base, pool_seeds=pool_seeds, seed_error=seed_error,
                           min_scatter_replicas=min_scatter_replicas,
                           seed_scale_with_n=seed_scale_with_n)
@@ -238,7 +233,6 @@ def calibrate(df, base: ParameterSet, *, dataset: str = "<in memory>",
                          seed_error, Mapping) else str(seed_error)),
                      "min_scatter_replicas": min_scatter_replicas,
                      "seed_scale_with_n": seed_scale_with_n,
-                     "dry_run_rows": dry_run_rows,
                      "pooled": good.attrs.get("pooled", []),
                      "seed_rel_by_regime": _seed_summary(good, min_scatter_replicas)})
     assert result is not None

@@ -52,9 +52,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     c.add_argument("--min-scatter-replicas", type=int, default=8,
                    help="fewer pooled replicas than this: error = max(scatter error, model "
                         "error) (default 8)")
-    c.add_argument("--dry-run-rows", action="store_true",
-                   help="also fit rows of a sweep dry run (engine 'model', closure values, no "
-                        "DEM): only to check the procedure; by default they are dropped")
     c.add_argument("--dataset", default=None, help="dataset name recorded in the provenance")
     c.add_argument("--out", type=Path, default=None, help="write the fit as JSON")
     c.add_argument("--rows", type=Path, default=None,
@@ -79,8 +76,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
                             pool_seeds=not args.no_pool_seeds,
                             seed_error=(None if args.seed_error == "off" else args.seed_error),
                             min_scatter_replicas=args.min_scatter_replicas,
-                            seed_scale_with_n=not args.no_seed_scale_with_n,
-                            dry_run_rows=args.dry_run_rows)
+                            seed_scale_with_n=not args.no_seed_scale_with_n)
     except cal.CalibrationError as exc:
         print(f"calibration failed: {exc}", file=sys.stderr)
         print("(use --skip-missing to fit what the data allow and keep the base values for "
