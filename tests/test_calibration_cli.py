@@ -9,6 +9,7 @@ import pytest
 pytest.importorskip("lmfit")
 
 from cohesive_rheology.cli import build_parser  # noqa: E402
+from dry_run_data import as_dem_rows  # noqa: E402
 
 TOML = """
 name = "cli"
@@ -24,22 +25,6 @@ n_particles = 500
 phi = [0.54, 0.56, 0.58, 0.60, 0.605]
 gamma_hat = [1e-5, 3e-5, 1e-4]
 """
-
-
-def as_dem_rows(csv):
-    """A copy of a dry run's CSV whose closure rows stand in for DEM rows.
-
-    Dry-run rows (engine ``"model"``) never enter a fit; relabelling a copy's engine is the
-    test's explicit way to run the procedure on synthetic data of a known parameter set.
-    """
-    import pandas as pd
-
-    df = pd.read_csv(csv)
-    assert (df["engine"] == "model").all()
-    df["engine"] = "builtin"
-    out = csv.with_name(csv.stem + "_as_dem.csv")
-    df.to_csv(out, index=False)
-    return out
 
 
 def parser():

@@ -22,25 +22,10 @@ import cohesive_rheology as cr
 from cohesive_rheology import calibration as cal
 from cohesive_rheology import closures as cl
 from cohesive_rheology.dem import Scene
+from dry_run_data import as_dem_rows  # noqa: E402
 
 BASE = cr.parameter_set("hookean-vdw", 0.1)
 ALL_ZERO = {r: (0.0, 0.0) for r in cal.SEED_REGIMES}
-
-
-def as_dem_rows(csv):
-    """A copy of a dry run's CSV whose closure rows stand in for DEM rows.
-
-    Dry-run rows (engine ``"model"``) never enter a fit; relabelling a copy's engine is the
-    test's explicit way to run the procedure on synthetic data of a known parameter set.
-    """
-    import pandas as pd
-
-    df = pd.read_csv(csv)
-    assert (df["engine"] == "model").all()
-    df["engine"] = "builtin"
-    out = csv.with_name(csv.stem + "_as_dem.csv")
-    df.to_csv(out, index=False)
-    return out
 
 
 def row(seed=1, phi=0.64, gamma_hat=1e-3, bond=0.0, p=0.012, pe=2e-4, eta=0.26, ee=3e-3,
